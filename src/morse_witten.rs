@@ -1,0 +1,199 @@
+//! The laws of 2D Morse–Witten theory as pure functions (Dunne, Winkelmann, Weaire,
+//! Hutzler 2019, section 2). Units: line tension γ = 1, forces in γ, lengths in R0.
+//!
+//! - eq. (2): δR(θ) = (R F / 2πγ) g(θ), g(θ) = (π − |θ|) sin|θ| − cos(θ)/2 − 1;
+//! - eq. (1): ρ(θ) = R + δR(θ), summed over all contacts of a bubble;
+//! - eq. (3): −δR(0) = 3 R f / 4π;
+//! - eq. (7): x(f) = 3 f R / 4π − f² R / (2 (2 + R1/R2 + R2/R1));
+//! - eq. (9): 1 − Δ12/2R0 = 3f/4π − (f²/8)(1 − (ΔR/R0)²);
+//! - eq. (10): x_ij = −(R_i/2πγ) Σ_k F_ik g(Δθ_jk) − R_i F_ij² / (2γ² (2 + R_i/R_j + R_j/R_i));
+//! - eq. (17): x_ij = R_j/(R_i + R_j) [ρ_i(θ_ij) + ρ_j(θ_ji) − |c_j − c_i|], overlap if > 0.
+//!
+//! Conventions fixed by the physics notes: θ is wrapped to (−π, π] and g is even; a
+//! contact force F ≥ 0 is repulsive.
+
+use crate::math::{Real, Vec2};
+use std::f64::consts::PI;
+
+/// The largest |g(θ)| over a period, |g(0)| = 3/2; bounds how far a profile can bulge.
+pub const G_ABS_MAX: Real = 1.5;
+
+/// g(θ) of eq. (2), θ in radians (any value; wrapped to (−π, π]).
+pub fn g(theta: Real) -> Real {
+    let t = theta.rem_euclid(2.0 * PI);
+    let t = if t > PI { 2.0 * PI - t } else { t };
+    (PI - t) * t.sin() - 0.5 * t.cos() - 1.0
+}
+
+/// g(Δθ) of the angle between two unit vectors `u` and `v`, from their dot and cross
+/// products (one `atan2`, no `sin`/`cos` calls). Equal to `g(angle(u) − angle(v))`.
+#[inline]
+pub fn g_between(u: Vec2, v: Vec2) -> Real {
+    let cos = u.dot(v);
+    let sin_abs = u.perp_dot(v).abs();
+    let t = sin_abs.atan2(cos);
+    (PI - t) * sin_abs - 0.5 * cos - 1.0
+}
+
+/// The deformation δR_i(θ) of eq. (2), superposed over a bubble's contacts: each contact
+/// given as (unit direction from the centre towards the contact, force F_ik).
+pub fn delta_r(radius: Real, direction: Vec2, contacts: impl IntoIterator<Item = (Vec2, Real)>) -> Real {
+    let sum: Real = contacts
+        .into_iter()
+        .map(|(u, f)| f * g_between(direction, u))
+        .sum();
+    radius * sum / (2.0 * PI)
+}
+
+/// The profile ρ_i(θ) = R_i + δR_i(θ) of eq. (1) in the direction `direction`.
+pub fn rho(radius: Real, direction: Vec2, contacts: impl IntoIterator<Item = (Vec2, Real)>) -> Real {
+    radius + delta_r(radius, direction, contacts)
+}
+
+/// The coefficient of the quadratic term of eqs. (7) and (10) on bubble i at its contact
+/// with j: q_ij = R_i / (2 (2 + R_i/R_j + R_j/R_i)), so that the term is −q_ij F_ij².
+#[inline]
+pub fn quadratic_coefficient(r_i: Real, r_j: Real) -> Real {
+    r_i / (2.0 * (2.0 + r_i / r_j + r_j / r_i))
+}
+
+/// The deformation of bubble i in a single contact with bubble j, eq. (7).
+pub fn x_single_contact(f: Real, r_i: Real, r_j: Real) -> Real {
+    3.0 * f * r_i / (4.0 * PI) - quadratic_coefficient(r_i, r_j) * f * f
+}
+
+/// The force at the turning point of eq. (7), dx/df = 0: f* = (3R_i/4π) / (2 q_ij).
+/// Past it no force produces a larger single-contact deformation.
+pub fn single_contact_turning_force(r_i: Real, r_j: Real) -> Real {
+    3.0 * r_i / (4.0 * PI) / (2.0 * quadratic_coefficient(r_i, r_j))
+}
+
+/// The dimensionless change of separation of two bubbles R0 ± ΔR, eq. (9), in units R0 = 1.
+pub fn two_bubble_separation_change(f: Real, delta_r_over_r0: Real) -> Real {
+    3.0 * f / (4.0 * PI) - f * f / 8.0 * (1.0 - delta_r_over_r0 * delta_r_over_r0)
+}
+
+/// The centre distance Δ12 of eq. (8) for two bubbles pressed with force f.
+pub fn two_bubble_distance(f: Real, r1: Real, r2: Real) -> Real {
+    (r1 - x_single_contact(f, r1, r2)) + (r2 - x_single_contact(f, r2, r1))
+}
+
+/// The deformation x_ij of eq. (10) given the linear sum Σ_k F_ik g(Δθ_jk) over all contacts
+/// k of bubble i (including j) and the force F_ij itself.
+#[inline]
+pub fn x_multi_contact(r_i: Real, r_j: Real, linear_sum: Real, f_ij: Real) -> Real {
+    -r_i * linear_sum / (2.0 * PI) - quadratic_coefficient(r_i, r_j) * f_ij * f_ij
+}
+
+/// The overlap deformation of eq. (17): R_j/(R_i+R_j) [ρ_i(θ_ij) + ρ_j(θ_ji) − d].
+/// Positive means the profiles of the two (nominally non-contacting) bubbles overlap.
+pub fn overlap_eq17(r_i: Real, r_j: Real, rho_i: Real, rho_j: Real, distance: Real) -> Real {
+    r_j / (r_i + r_j) * (rho_i + rho_j - distance)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn integrate(f: impl Fn(Real) -> Real) -> Real {
+        // Composite Simpson on (−π, π]; g has a kink at 0, so split there.
+        let n = 20_000;
+        let simpson = |a: Real, b: Real| {
+            let h = (b - a) / n as Real;
+            let mut s = f(a) + f(b);
+            for k in 1..n {
+                let w = if k % 2 == 1 { 4.0 } else { 2.0 };
+                s += w * f(a + k as Real * h);
+            }
+            s * h / 3.0
+        };
+        simpson(-PI, 0.0) + simpson(0.0, PI)
+    }
+
+    #[test]
+    fn g_keeps_area_and_centroid() {
+        // ∫ g dθ = 0 (area) and ∫ g cos θ dθ = 0 (centroid), to linear order.
+        assert!(integrate(g).abs() < 1e-12);
+        assert!(integrate(|t| g(t) * t.cos()).abs() < 1e-12);
+        assert!(integrate(|t| g(t) * t.sin()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn g_values_and_symmetry() {
+        assert!((g(0.0) + 1.5).abs() < 1e-15, "eq. 3: g(0) = −3/2");
+        assert!((g(PI) + 0.5).abs() < 1e-15);
+        for k in 0..100 {
+            let t = -7.0 + 0.14 * k as Real;
+            assert!((g(t) - g(-t)).abs() < 1e-13);
+            assert!((g(t) - g(t + 2.0 * PI)).abs() < 1e-12);
+            assert!(g(t).abs() <= G_ABS_MAX + 1e-15);
+        }
+        // g'(0+) = π: the inward cusp of a point contact.
+        let h = 1e-7;
+        assert!(((g(h) - g(0.0)) / h - PI).abs() < 1e-5);
+    }
+
+    #[test]
+    fn g_between_matches_g_of_angles() {
+        for k in 0..50 {
+            let a = 0.37 * k as Real;
+            let b = -1.1 * k as Real + 0.2;
+            let u = Vec2::new(a.cos(), a.sin());
+            let v = Vec2::new(b.cos(), b.sin());
+            assert!((g_between(u, v) - g(a - b)).abs() < 1e-13);
+        }
+    }
+
+    #[test]
+    fn eq3_point_deformation() {
+        let u = Vec2::X;
+        let d = delta_r(1.3, u, [(u, 0.2)]);
+        assert!((-d - 3.0 * 1.3 * 0.2 / (4.0 * PI)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn eq10_reduces_to_eq7_for_one_contact() {
+        let (ri, rj, f) = (1.2, 0.7, 0.3);
+        let x10 = x_multi_contact(ri, rj, f * g(0.0), f);
+        assert!((x10 - x_single_contact(f, ri, rj)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn eq7_relative_deformation_is_equal_on_both_sides() {
+        let (r1, r2, f) = (1.4, 0.6, 0.25);
+        let a = x_single_contact(f, r1, r2) / r1;
+        let b = x_single_contact(f, r2, r1) / r2;
+        assert!((a - b).abs() < 1e-15);
+    }
+
+    #[test]
+    fn eq8_gives_eq9() {
+        for &dr in &[0.0, 0.2, 0.4] {
+            for &f in &[0.1, 0.3, 0.5] {
+                let d = two_bubble_distance(f, 1.0 + dr, 1.0 - dr);
+                assert!((1.0 - d / 2.0 - two_bubble_separation_change(f, dr)).abs() < 1e-15);
+            }
+        }
+    }
+
+    #[test]
+    fn turning_point_is_the_maximum_of_eq7() {
+        let (ri, rj) = (1.0, 1.0);
+        let fs = single_contact_turning_force(ri, rj);
+        let h = 1e-6;
+        let slope = (x_single_contact(fs + h, ri, rj) - x_single_contact(fs - h, ri, rj)) / (2.0 * h);
+        assert!(slope.abs() < 1e-9);
+        assert!(x_single_contact(fs, ri, rj) > x_single_contact(fs * 0.9, ri, rj));
+        assert!(x_single_contact(fs, ri, rj) > x_single_contact(fs * 1.1, ri, rj));
+    }
+
+    #[test]
+    fn eq17_sign() {
+        assert!(overlap_eq17(1.0, 1.0, 1.0, 1.0, 1.9) > 0.0);
+        assert!(overlap_eq17(1.0, 1.0, 1.0, 1.0, 2.1) < 0.0);
+        // The split R_j/(R_i+R_j) of the overlap.
+        let a = overlap_eq17(2.0, 1.0, 2.0, 1.0, 2.9);
+        let b = overlap_eq17(1.0, 2.0, 1.0, 2.0, 2.9);
+        assert!((a + b - 0.1).abs() < 1e-14 && (a / b - 0.5).abs() < 1e-12);
+    }
+}
