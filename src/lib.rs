@@ -10,9 +10,15 @@
 //! → [`contacts::ContactStore`] → force solve (eq. 10) → net forces (eq. 13) → moved
 //! centres → [`equilibrium`] check of conditions (A)–(D).
 
+pub mod analysis;
 pub mod bubbles;
 pub mod contacts;
+pub mod equilibrium;
+pub mod foam;
+pub mod generate;
 pub mod grid;
 pub mod math;
 pub mod morse_witten;
+pub mod solver;
 pub mod space;
+pub mod two_bubble;

@@ -18,6 +18,10 @@ use std::f64::consts::PI;
 /// The largest |g(θ)| over a period, |g(0)| = 3/2; bounds how far a profile can bulge.
 pub const G_ABS_MAX: Real = 1.5;
 
+/// An upper bound of g(θ) (the largest value, 0.640759… at |θ| ≈ 1.305): with F ≥ 0 a
+/// profile bulges outwards by at most R G_MAX Σ_k F_k / 2π.
+pub const G_MAX: Real = 0.64076;
+
 /// g(θ) of eq. (2), θ in radians (any value; wrapped to (−π, π]).
 pub fn g(theta: Real) -> Real {
     let t = theta.rem_euclid(2.0 * PI);
@@ -128,6 +132,10 @@ mod tests {
             assert!((g(t) - g(t + 2.0 * PI)).abs() < 1e-12);
             assert!(g(t).abs() <= G_ABS_MAX + 1e-15);
         }
+        let largest = (0..=400_000)
+            .map(|k| g(k as Real * PI / 400_000.0))
+            .fold(Real::MIN, Real::max);
+        assert!(largest <= G_MAX && largest > G_MAX - 1e-5, "{largest}");
         // g'(0+) = π: the inward cusp of a point contact.
         let h = 1e-7;
         assert!(((g(h) - g(0.0)) / h - PI).abs() < 1e-5);

@@ -1,0 +1,227 @@
+//! The equilibrium conditions (A)–(D) of section 3.2, checked on a foam state, independently
+//! of the solver that produced it.
+//!
+//! - (A) eq. (10): the stored x_ij equals −(R_i/2π) Σ_k F_ik g(Δθ_jk) − q_ij F_ij² on every
+//!   contact of every bubble;
+//! - (B) eq. (11): R_i − x_ij + R_j − x_ji = |c_i − c_j| on every contact;
+//! - (C) eq. (12): F_ij = F_ji — the contact store holds one force per contact, so this holds
+//!   by construction of the state; solvers that keep two (the paper's) report it themselves;
+//! - (D) eq. (13): the net force on every bubble vanishes;
+//! - every contact force is ≥ 0, and no non-contacting pair overlaps by eq. (17).
+//!
+//! Net force alone is not enough: in an ordered foam it vanishes by symmetry for any set of
+//! equal forces (physics notes, "Convergence").
+
+use crate::foam::Foam;
+use crate::grid::{CandidatePair, CellGrid};
+use crate::math::Real;
+use crate::morse_witten::{g_between, overlap_eq17, quadratic_coefficient, rho, G_ABS_MAX};
+use std::collections::HashSet;
+use std::f64::consts::PI;
+
+/// Tolerances of the equilibrium test. Defaults: net force 1e-4 γ (the paper's criterion);
+/// eqs. (10) and (11) to 1e-8 R0 (deformations near jamming are ~1e-4 R0, so this is a
+/// relative accuracy of 1e-4 there and far better deeper in); overlap by eq. (17) 1e-8 R0;
+/// a force counts as negative below −1e-12 γ.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    pub net_force: Real,
+    pub deformation: Real,
+    pub overlap: Real,
+    pub negative_force: Real,
+}
+
+impl Default for Tolerances {
+    fn default() -> Self {
+        Self {
+            net_force: 1e-4,
+            deformation: 1e-8,
+            overlap: 1e-8,
+            negative_force: 1e-12,
+        }
+    }
+}
+
+/// A residual and where it is largest.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Worst {
+    pub value: Real,
+    /// Bubble (for net force) or contact index (for contact conditions).
+    pub at: Option<usize>,
+}
+
+impl Worst {
+    fn offer(&mut self, value: Real, at: usize) {
+        if value > self.value || value.is_nan() {
+            self.value = value;
+            self.at = Some(at);
+        }
+    }
+}
+
+/// A non-contacting pair whose profiles overlap (eq. 17).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Overlap {
+    pub pair: CandidatePair,
+    /// x_ij of eq. (17) (> 0 is an overlap).
+    pub value: Real,
+}
+
+/// The residual of every condition on a foam state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EquilibriumCheck {
+    /// max |x_ij − eq. (10)| over both ends of every contact (contact index).
+    pub eq10: Worst,
+    /// max |R_i − x_ij + R_j − x_ji − d_ij| (contact index).
+    pub eq11: Worst,
+    /// max |net force| of eq. (13) (bubble index).
+    pub net_force: Worst,
+    /// max (−F_ij), i.e. the most negative force, 0 if none (contact index).
+    pub negative_force: Worst,
+    /// The largest eq. (17) overlap of a non-contacting pair (None if none is positive).
+    pub overlap: Option<Overlap>,
+}
+
+impl EquilibriumCheck {
+    /// Which condition fails first at these tolerances, as a sentence; None if all hold.
+    pub fn failure(&self, tol: &Tolerances) -> Option<String> {
+        if !(self.eq10.value <= tol.deformation) {
+            return Some(format!(
+                "eq. (10) residual {:.3e} at contact {:?} exceeds {:.1e}",
+                self.eq10.value, self.eq10.at, tol.deformation
+            ));
+        }
+        if !(self.eq11.value <= tol.deformation) {
+            return Some(format!(
+                "eq. (11) residual {:.3e} at contact {:?} exceeds {:.1e}",
+                self.eq11.value, self.eq11.at, tol.deformation
+            ));
+        }
+        if !(self.net_force.value <= tol.net_force) {
+            return Some(format!(
+                "net force {:.3e} on bubble {:?} exceeds {:.1e}",
+                self.net_force.value, self.net_force.at, tol.net_force
+            ));
+        }
+        if !(self.negative_force.value <= tol.negative_force) {
+            return Some(format!(
+                "negative force {:.3e} at contact {:?}",
+                -self.negative_force.value, self.negative_force.at
+            ));
+        }
+        if let Some(o) = self.overlap {
+            if o.value > tol.overlap {
+                return Some(format!(
+                    "bubbles {} and {} overlap by {:.3e} (eq. 17) without a contact",
+                    o.pair.i, o.pair.j, o.value
+                ));
+            }
+        }
+        None
+    }
+
+    pub fn passes(&self, tol: &Tolerances) -> bool {
+        self.failure(tol).is_none()
+    }
+}
+
+/// Evaluate every condition on `foam` (its contacts must be indexed and their geometry
+/// current, as every solver leaves them).
+pub fn check(foam: &Foam) -> EquilibriumCheck {
+    let cs = &foam.contacts;
+    let radii = foam.radii();
+    let mut eq10 = Worst::default();
+    let mut eq11 = Worst::default();
+    let mut negative_force = Worst::default();
+    for b in 0..foam.len() {
+        let slots = cs.slots_of(b);
+        for s in slots.clone() {
+            let us = cs.slot_direction(s);
+            let sum: Real = slots
+                .clone()
+                .map(|t| cs.force[cs.slot_contact(t)] * g_between(us, cs.slot_direction(t)))
+                .sum();
+            let c = cs.slot_contact(s);
+            let partner = cs.slot_partner(s);
+            let predicted = -radii[b] * sum / (2.0 * PI)
+                - quadratic_coefficient(radii[b], radii[partner]) * cs.force[c] * cs.force[c];
+            eq10.offer((cs.slot_deformation(s) - predicted).abs(), c);
+        }
+    }
+    for c in 0..cs.len() {
+        let (i, j) = (cs.i[c] as usize, cs.j[c] as usize);
+        let lhs = radii[i] - cs.x_ij[c] + radii[j] - cs.x_ji[c];
+        eq11.offer((lhs - cs.distance[c]).abs(), c);
+        negative_force.offer(-cs.force[c], c);
+    }
+    let mut net_force = Worst::default();
+    for (b, f) in foam.net_forces().iter().enumerate() {
+        net_force.offer(f.length(), b);
+    }
+    EquilibriumCheck {
+        eq10,
+        eq11,
+        net_force,
+        negative_force,
+        overlap: worst_overlap(foam),
+    }
+}
+
+/// The largest eq. (17) overlap among pairs that are not contacts.
+fn worst_overlap(foam: &Foam) -> Option<Overlap> {
+    let cs = &foam.contacts;
+    let radii = foam.radii();
+    let pos = foam.positions();
+    let bx = foam.periodic_box();
+    // Bound of each bubble's outward bulge, R max|g| Σ |F| / 2π (any sign of force).
+    let bulge: Vec<Real> = (0..foam.len())
+        .map(|b| {
+            let sum: Real = cs
+                .slots_of(b)
+                .map(|s| cs.force[cs.slot_contact(s)].abs())
+                .sum();
+            radii[b] * G_ABS_MAX * sum / (2.0 * PI)
+        })
+        .collect();
+    let margin = 2.0 * bulge.iter().copied().fold(0.0, Real::max);
+    let mut pairs = Vec::new();
+    CellGrid::new().candidate_pairs(bx, pos, radii, margin, &mut pairs);
+    let contacts: HashSet<(u32, u32, i32, i32)> = (0..cs.len())
+        .map(|c| canonical(cs.i[c], cs.j[c], cs.shift[c].x, cs.shift[c].y))
+        .collect();
+    let mut worst: Option<Overlap> = None;
+    for p in pairs {
+        if contacts.contains(&canonical(p.i, p.j, p.shift.x, p.shift.y)) {
+            continue;
+        }
+        let (i, j) = (p.i as usize, p.j as usize);
+        let d = bx.displacement(pos[i], pos[j], p.shift);
+        let dist = d.length();
+        if dist >= radii[i] + radii[j] + bulge[i] + bulge[j] {
+            continue;
+        }
+        let u = d / dist;
+        let profile = |b: usize, dir| {
+            rho(
+                radii[b],
+                dir,
+                cs.slots_of(b)
+                    .map(|s| (cs.slot_direction(s), cs.force[cs.slot_contact(s)])),
+            )
+        };
+        let value = overlap_eq17(radii[i], radii[j], profile(i, u), profile(j, -u), dist);
+        if worst.is_none_or(|w| value > w.value) {
+            worst = Some(Overlap { pair: p, value });
+        }
+    }
+    worst.filter(|w| w.value > 0.0)
+}
+
+/// A contact key independent of which end is called i.
+fn canonical(i: u32, j: u32, sx: i32, sy: i32) -> (u32, u32, i32, i32) {
+    if i < j {
+        (i, j, sx, sy)
+    } else {
+        (j, i, -sx, -sy)
+    }
+}

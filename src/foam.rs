@@ -1,0 +1,170 @@
+//! A foam: bubbles in a periodic box with their contact network, the state every solver
+//! reads and writes and every observable is computed from.
+//!
+//! Liquid fraction φ = 1 − Σ π R_i² / (Lx Ly) (physics notes). [`Foam::set_liquid_fraction`]
+//! rescales the box and the centres affinely at fixed radii and keeps the contacts and their
+//! forces, so that a step of a sweep starts from the previous equilibrium.
+
+use crate::bubbles::{BadBubbles, Bubbles};
+use crate::contacts::ContactStore;
+use crate::math::{Real, Vec2};
+use crate::space::{BadBox, PeriodicBox};
+
+/// A foam state: box, bubbles, contacts with forces F_ij and deformations x_ij, x_ji.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Foam {
+    bx: PeriodicBox,
+    bubbles: Bubbles,
+    /// The contact network: every contact with F > 0 after a converged solve.
+    pub contacts: ContactStore,
+}
+
+/// Why a foam could not be built or changed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FoamError {
+    #[error(transparent)]
+    Box(#[from] BadBox),
+    #[error(transparent)]
+    Bubbles(#[from] BadBubbles),
+    #[error(
+        "bubble {index} has diameter {diameter} but the shorter box side is {side}: a bubble \
+         must be smaller than half the box for the minimum-image convention to hold"
+    )]
+    BubbleTooLarge {
+        index: usize,
+        diameter: Real,
+        side: Real,
+    },
+    #[error("liquid fraction {0} is outside (0, 1)")]
+    BadLiquidFraction(Real),
+}
+
+impl Foam {
+    /// A foam without contacts. Every bubble must have a diameter below half the shorter
+    /// box side (the minimum image of each pair must be unique).
+    pub fn new(bx: PeriodicBox, bubbles: Bubbles) -> Result<Self, FoamError> {
+        check_sizes(&bx, &bubbles)?;
+        let mut contacts = ContactStore::new();
+        contacts.index(bubbles.len());
+        Ok(Self {
+            bx,
+            bubbles,
+            contacts,
+        })
+    }
+
+    /// A foam with a given contact network (geometry and per-bubble view refreshed here).
+    pub fn with_contacts(
+        bx: PeriodicBox,
+        bubbles: Bubbles,
+        mut contacts: ContactStore,
+    ) -> Result<Self, FoamError> {
+        check_sizes(&bx, &bubbles)?;
+        contacts.refresh_geometry(&bx, bubbles.positions());
+        contacts.index(bubbles.len());
+        Ok(Self {
+            bx,
+            bubbles,
+            contacts,
+        })
+    }
+
+    pub fn periodic_box(&self) -> &PeriodicBox {
+        &self.bx
+    }
+
+    pub fn bubbles(&self) -> &Bubbles {
+        &self.bubbles
+    }
+
+    pub fn len(&self) -> usize {
+        self.bubbles.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.bubbles.is_empty()
+    }
+
+    pub fn positions(&self) -> &[Vec2] {
+        self.bubbles.positions()
+    }
+
+    pub fn radii(&self) -> &[Real] {
+        self.bubbles.radii()
+    }
+
+    /// Replace the centres (solvers' output); contact geometry is refreshed.
+    pub fn set_positions(&mut self, positions: &[Vec2]) {
+        self.bubbles.positions_mut().copy_from_slice(positions);
+        self.contacts
+            .refresh_geometry(&self.bx, self.bubbles.positions());
+    }
+
+    /// Liquid fraction φ = 1 − Σ π R_i² / (Lx Ly).
+    pub fn liquid_fraction(&self) -> Real {
+        1.0 - self.bubbles.disk_area() / self.bx.area()
+    }
+
+    /// Set φ by rescaling the box and the centres affinely at fixed radii, keeping the
+    /// contacts and their forces (deformations are stale until the next solve).
+    pub fn set_liquid_fraction(&mut self, phi: Real) -> Result<(), FoamError> {
+        if !(phi > 0.0 && phi < 1.0) {
+            return Err(FoamError::BadLiquidFraction(phi));
+        }
+        let area = self.bubbles.disk_area() / (1.0 - phi);
+        let s = (area / self.bx.area()).sqrt();
+        let new_box = self.bx.scaled(s);
+        check_sizes(&new_box, &self.bubbles)?;
+        self.bx = new_box;
+        for p in self.bubbles.positions_mut() {
+            *p *= s;
+        }
+        self.contacts
+            .refresh_geometry(&self.bx, self.bubbles.positions());
+        Ok(())
+    }
+
+    /// Every centre mapped into the box; contact image shifts adjusted so that every
+    /// contact joins the same two bubble images as before.
+    pub fn wrap_positions(&mut self) {
+        let before: Vec<Vec2> = self.bubbles.positions().to_vec();
+        for p in self.bubbles.positions_mut() {
+            *p = self.bx.wrap(*p);
+        }
+        let after = self.bubbles.positions();
+        for c in 0..self.contacts.len() {
+            let (i, j) = (self.contacts.i[c] as usize, self.contacts.j[c] as usize);
+            let d = self.bx.displacement(before[i], before[j], self.contacts.shift[c]);
+            // The shift that reproduces the same vector from the wrapped centres.
+            self.contacts.shift[c] = self.bx.min_image_shift(after[i] + d, after[j]);
+        }
+        self.contacts.refresh_geometry(&self.bx, after);
+    }
+
+    /// Net force on every bubble, eq. (13): Σ_j F_ij (c_i − c_j)/|c_i − c_j| (repulsive
+    /// contact forces push bubble i away from j).
+    pub fn net_forces(&self) -> Vec<Vec2> {
+        let mut net = vec![Vec2::ZERO; self.len()];
+        let cs = &self.contacts;
+        for c in 0..cs.len() {
+            let f = cs.force[c] * cs.normal[c];
+            net[cs.i[c] as usize] -= f;
+            net[cs.j[c] as usize] += f;
+        }
+        net
+    }
+}
+
+fn check_sizes(bx: &PeriodicBox, bubbles: &Bubbles) -> Result<(), FoamError> {
+    let side = bx.min_side();
+    for (index, &r) in bubbles.radii().iter().enumerate() {
+        if 2.0 * r >= 0.5 * side {
+            return Err(FoamError::BubbleTooLarge {
+                index,
+                diameter: 2.0 * r,
+                side,
+            });
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,315 @@
+//! The default scheme: exact contact forces at fixed centres, FIRE on the centres.
+//!
+//! Each step (1) finds the candidate pairs that can touch — a pair can only overlap by
+//! eq. (17) if d < R_i + R_j + B_i + B_j, with B_i = R_i G_MAX Σ_k F_ik / 2π the largest
+//! outward bulge of bubble i; (2) solves conditions (A)–(C) exactly for the forces of all
+//! candidates as a complementarity problem ([`super::forces`]): eq. (10) on every bubble and
+//! eq. (11) on every contact, F ≥ 0, and F = 0 exactly where the profiles do not overlap;
+//! (3) moves the centres by FIRE (Bitzek et al. 2006) with the net force of eq. (13) as the
+//! force, until the largest net force is below the tolerance (condition D).
+//!
+//! Departures from section 4 of the paper, and why (physics notes, Reference 4): the split of
+//! a deformation between the two bubbles of a contact follows from eq. (10) instead of the
+//! fixed ratio of eqs. (15) and (17), which contradicts eq. (7); contacts appear and vanish
+//! through the complementarity conditions, all at once and consistently, instead of by one
+//! negative force per bubble per iteration, so they cannot flicker; the quadratic term of
+//! eq. (10) is solved by Newton rather than lagged, so there is no turning-point divergence
+//! of a lagged map, and the true validity limit (the Hessian losing definiteness) is
+//! detected and reported; the fixed step b of eq. (16) becomes FIRE's adaptive inertial
+//! step, whose iteration count grows far more slowly with N and near jamming.
+
+use super::forces::{ForceSolveFailure, ForceSolveSettings, ForceSolver};
+use super::{SchemeOutcome, SolverParams, StopReason};
+use crate::contacts::ContactStore;
+use crate::foam::Foam;
+use crate::grid::NeighbourList;
+use crate::math::{Real, Vec2};
+use crate::morse_witten::G_MAX;
+use crate::space::PeriodicBox;
+use std::cmp::Ordering;
+use std::f64::consts::PI;
+
+/// Extra distance beyond the bulge bound within which pairs stay candidates (R0).
+const CANDIDATE_SKIN: Real = 0.02;
+
+type Key = (u32, u32, i32, i32);
+
+fn key(cs: &ContactStore, c: usize) -> Key {
+    (cs.i[c], cs.j[c], cs.shift[c].x, cs.shift[c].y)
+}
+
+/// The forces of a set of candidate pairs at given centres, and how to find them again.
+struct ForceState {
+    bx: PeriodicBox,
+    radii: Vec<Real>,
+    list: NeighbourList,
+    solver: ForceSolver,
+    settings: ForceSolveSettings,
+}
+
+impl ForceState {
+    /// Candidates at `pos`, forces warm-started from `previous` (sorted by key), solved.
+    fn evaluate(
+        &mut self,
+        pos: &[Vec2],
+        previous: &ContactStore,
+    ) -> Result<ContactStore, Box<(ContactStore, ForceSolveFailure)>> {
+        let n = pos.len();
+        let mut bulge = bulges(previous, &self.radii, n);
+        for _attempt in 0..8 {
+            let margin = 2.0 * bulge.iter().copied().fold(0.0, Real::max) + CANDIDATE_SKIN;
+            self.list.update(&self.bx, pos, &self.radii, margin);
+            let mut cand = ContactStore::new();
+            let mut k = 0;
+            for p in self.list.pairs() {
+                let (i, j) = (p.i as usize, p.j as usize);
+                let d2 = self.bx.displacement(pos[i], pos[j], p.shift).length_squared();
+                let reach = self.radii[i] + self.radii[j] + bulge[i] + bulge[j] + CANDIDATE_SKIN;
+                if d2 >= reach * reach {
+                    continue;
+                }
+                let pk = (p.i, p.j, p.shift.x, p.shift.y);
+                while k < previous.len() && key(previous, k).cmp(&pk) == Ordering::Less {
+                    k += 1;
+                }
+                let f = if k < previous.len() && key(previous, k) == pk {
+                    previous.force[k]
+                } else {
+                    0.0
+                };
+                cand.push(p.i, p.j, p.shift, f);
+            }
+            cand.refresh_geometry(&self.bx, pos);
+            cand.index(n);
+            self.solver.prepare(&cand, &self.radii);
+            if let Err(failure) = self.solver.solve(&mut cand, &self.settings) {
+                return Err(Box::new((cand, failure)));
+            }
+            // The solved forces may bulge further than the bound used to pick candidates.
+            let new_bulge = bulges(&cand, &self.radii, n);
+            if new_bulge
+                .iter()
+                .zip(&bulge)
+                .all(|(new, old)| *new <= *old + 0.5 * CANDIDATE_SKIN)
+            {
+                return Ok(cand);
+            }
+            bulge = new_bulge
+                .iter()
+                .zip(&bulge)
+                .map(|(a, b)| a.max(*b))
+                .collect();
+        }
+        let failure = ForceSolveFailure::NotConverged {
+            residual: Real::INFINITY,
+        };
+        Err(Box::new((previous.clone(), failure)))
+    }
+}
+
+/// Outward bulge bound B_b = R_b G_MAX Σ F⁺ / 2π of every bubble.
+fn bulges(cs: &ContactStore, radii: &[Real], n: usize) -> Vec<Real> {
+    let mut sum = vec![0.0; n];
+    for c in 0..cs.len() {
+        let f = cs.force[c].max(0.0);
+        sum[cs.i[c] as usize] += f;
+        sum[cs.j[c] as usize] += f;
+    }
+    sum.iter()
+        .zip(radii)
+        .map(|(s, r)| r * G_MAX * s / (2.0 * PI))
+        .collect()
+}
+
+fn net_forces(cs: &ContactStore, n: usize, out: &mut Vec<Vec2>) {
+    out.clear();
+    out.resize(n, Vec2::ZERO);
+    for c in 0..cs.len() {
+        let f = cs.force[c] * cs.normal[c];
+        out[cs.i[c] as usize] -= f;
+        out[cs.j[c] as usize] += f;
+    }
+}
+
+/// Number of contacts (F > 0) that appear in one state and not the other.
+fn active_changes(a: &ContactStore, b: &ContactStore) -> usize {
+    let (mut x, mut y, mut changes) = (0, 0, 0);
+    let active = |cs: &ContactStore, c: usize| cs.force[c] > 0.0;
+    while x < a.len() || y < b.len() {
+        let order = match (x < a.len(), y < b.len()) {
+            (true, true) => key(a, x).cmp(&key(b, y)),
+            (true, false) => Ordering::Less,
+            _ => Ordering::Greater,
+        };
+        match order {
+            Ordering::Less => {
+                changes += active(a, x) as usize;
+                x += 1;
+            }
+            Ordering::Greater => {
+                changes += active(b, y) as usize;
+                y += 1;
+            }
+            Ordering::Equal => {
+                changes += (active(a, x) != active(b, y)) as usize;
+                x += 1;
+                y += 1;
+            }
+        }
+    }
+    changes
+}
+
+fn stop_from_failure(cs: &ContactStore, failure: ForceSolveFailure) -> StopReason {
+    match failure {
+        ForceSolveFailure::ValidityExceeded { contact } => StopReason::ValidityExceeded {
+            bubble: cs.i[contact] as usize,
+            partner: cs.j[contact] as usize,
+            force: cs.force[contact],
+        },
+        ForceSolveFailure::NonFinite { contact } => StopReason::NonFinite {
+            what: format!(
+                "force of the contact between bubbles {} and {}",
+                cs.i[contact], cs.j[contact]
+            ),
+        },
+        ForceSolveFailure::NotConverged { residual } => StopReason::NonFinite {
+            what: format!("force solve did not converge (residual {residual:.3e})"),
+        },
+    }
+}
+
+/// The starting forces: the foam's contacts, as candidates sorted by key with i < j.
+fn initial_forces(foam: &Foam) -> ContactStore {
+    let cs = &foam.contacts;
+    let mut entries: Vec<(Key, Real)> = (0..cs.len())
+        .map(|c| {
+            let (i, j, s) = (cs.i[c], cs.j[c], cs.shift[c]);
+            let k = if i < j {
+                (i, j, s.x, s.y)
+            } else {
+                (j, i, -s.x, -s.y)
+            };
+            (k, cs.force[c].max(0.0))
+        })
+        .collect();
+    entries.sort_by(|a, b| a.0.cmp(&b.0));
+    let mut out = ContactStore::new();
+    for ((i, j, sx, sy), f) in entries {
+        out.push(i, j, crate::math::IVec2::new(sx, sy), f);
+    }
+    out
+}
+
+fn write_back(foam: &mut Foam, pos: &[Vec2], cand: &ContactStore) {
+    let mut contacts = cand.clone();
+    contacts.retain(|cs, c| cs.force[c] > 0.0);
+    contacts.index(foam.len());
+    foam.set_positions(pos);
+    foam.contacts = contacts;
+}
+
+pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
+    let n = foam.len();
+    let fp = params.fire;
+    let mut state = ForceState {
+        bx: *foam.periodic_box(),
+        radii: foam.radii().to_vec(),
+        list: NeighbourList::new(params.skin),
+        solver: ForceSolver::new(),
+        settings: ForceSolveSettings::default(),
+    };
+    let mut pos = foam.positions().to_vec();
+    let mut outcome = SchemeOutcome {
+        stop: StopReason::IterationCap,
+        iterations: 0,
+        contact_changes: 0,
+        action_reaction_residual: 0.0,
+    };
+    let start = initial_forces(foam);
+    let mut cand = match state.evaluate(&pos, &start) {
+        Ok(c) => c,
+        Err(failed) => {
+            outcome.stop = stop_from_failure(&failed.0, failed.1);
+            return outcome;
+        }
+    };
+    outcome.contact_changes += active_changes(&start, &cand);
+    let mut velocity = vec![Vec2::ZERO; n];
+    let mut net = Vec::with_capacity(n);
+    let mut dt = fp.dt_initial;
+    let mut alpha = fp.alpha_start;
+    let mut positive_steps = 0usize;
+    let mut trial = pos.clone();
+    let mut failures_in_a_row = 0usize;
+    let mut last_failure: Option<Box<(ContactStore, ForceSolveFailure)>> = None;
+    while outcome.iterations < params.max_iterations {
+        net_forces(&cand, n, &mut net);
+        let fmax = net.iter().map(|f| f.length()).fold(0.0, Real::max);
+        if !fmax.is_finite() {
+            outcome.stop = StopReason::NonFinite {
+                what: "net force".into(),
+            };
+            break;
+        }
+        if fmax < params.tolerances.net_force {
+            outcome.stop = StopReason::Converged;
+            break;
+        }
+        outcome.iterations += 1;
+        // FIRE: mix the velocity towards the force while the power is positive.
+        let power: Real = net.iter().zip(&velocity).map(|(f, v)| f.dot(*v)).sum();
+        if power > 0.0 {
+            let v_norm = velocity.iter().map(|v| v.length_squared()).sum::<Real>().sqrt();
+            let f_norm = net.iter().map(|f| f.length_squared()).sum::<Real>().sqrt();
+            for (v, f) in velocity.iter_mut().zip(&net) {
+                *v = (1.0 - alpha) * *v + alpha * v_norm / f_norm * *f;
+            }
+            positive_steps += 1;
+            if positive_steps > fp.n_min {
+                dt = (dt * fp.f_inc).min(fp.dt_max);
+                alpha *= fp.f_alpha;
+            }
+        } else {
+            positive_steps = 0;
+            dt *= fp.f_dec;
+            alpha = fp.alpha_start;
+            velocity.fill(Vec2::ZERO);
+        }
+        for ((t, p), (v, f)) in trial
+            .iter_mut()
+            .zip(&pos)
+            .zip(velocity.iter_mut().zip(&net))
+        {
+            *v += dt * *f;
+            *t = *p + dt * *v;
+        }
+        match state.evaluate(&trial, &cand) {
+            Ok(next) => {
+                outcome.contact_changes += active_changes(&cand, &next);
+                cand = next;
+                std::mem::swap(&mut pos, &mut trial);
+                failures_in_a_row = 0;
+            }
+            Err(failed) => {
+                // The step asked for more than eq. (10) can give: step back, halve dt.
+                failures_in_a_row += 1;
+                last_failure = Some(failed);
+                velocity.fill(Vec2::ZERO);
+                dt *= 0.5;
+                positive_steps = 0;
+                alpha = fp.alpha_start;
+                if failures_in_a_row >= 30 {
+                    break;
+                }
+            }
+        }
+    }
+    if failures_in_a_row >= 30 {
+        if let Some(failed) = last_failure {
+            outcome.stop = stop_from_failure(&failed.0, failed.1);
+        }
+    }
+    write_back(foam, &pos, &cand);
+    outcome
+}

@@ -1,0 +1,274 @@
+//! Solvers that relax a foam to the equilibrium of conditions (A)–(D) (section 3.2), behind
+//! one entry point, [`relax`].
+//!
+//! - [`Scheme::Fire`] (the default): the contact forces are the unknowns at fixed centres,
+//!   solved exactly as a complementarity problem ([`forces`]); the centres move by FIRE on the
+//!   net forces of eq. (13) ([`fire`]).
+//! - [`Scheme::Paper`]: the iteration of section 4 exactly as published ([`paper`]), kept as
+//!   the reference users compare with.
+//!
+//! Every solve returns a [`SolveReport`]: converged or not and why, iterations, the largest
+//! net force, contacts added and removed, and the residuals of all equilibrium conditions.
+//! A solve never panics on bad physics and never leaves a non-finite value in the foam: on
+//! failure the foam holds the last good state.
+
+pub mod fire;
+pub mod forces;
+pub mod paper;
+
+use crate::equilibrium::{EquilibriumCheck, Tolerances};
+use crate::foam::Foam;
+use crate::math::Real;
+use std::collections::HashSet;
+use std::fmt;
+use std::str::FromStr;
+
+/// Which iteration relaxes the foam.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Scheme {
+    /// The paper's fixed-step iteration (section 4), read literally.
+    Paper,
+    /// Exact contact forces at fixed centres + FIRE on the centres (default).
+    #[default]
+    Fire,
+}
+
+impl Scheme {
+    pub const ALL: [Scheme; 2] = [Scheme::Paper, Scheme::Fire];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Scheme::Paper => "paper",
+            Scheme::Fire => "fire",
+        }
+    }
+}
+
+impl fmt::Display for Scheme {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Scheme {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Scheme::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| format!("unknown scheme '{s}' (choose paper or fire)"))
+    }
+}
+
+/// Parameters of the paper's scheme (section 4.1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PaperParams {
+    /// Damping a of the force update, eq. (14). Paper: 0.9.
+    pub damping: Real,
+    /// Step b of the centre update, eq. (16), in R0/γ. Paper: 0.1 (linearly unstable for the
+    /// hexagonal foam at Δφ ≤ 0.015 per Reference 4 of the physics notes; 0.07 is stable).
+    pub step: Real,
+}
+
+impl Default for PaperParams {
+    fn default() -> Self {
+        Self {
+            damping: 0.9,
+            step: 0.1,
+        }
+    }
+}
+
+/// Parameters of the FIRE relaxation of the centres (Bitzek et al., PRL 97, 170201, 2006),
+/// with unit masses and the net force of eq. (13) as the force.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FireParams {
+    /// First time step (R0 / sqrt(γ) units with unit mass). Default 0.05.
+    pub dt_initial: Real,
+    /// Largest time step. Default 0.5: stiffness of a contact is dF/dd ≈ 2π/3R, a bubble
+    /// with six contacts has ω² ≲ 10, so dt ≈ 0.5 is near the explicit stability limit
+    /// and FIRE's restarts handle the rest.
+    pub dt_max: Real,
+    /// Steps with positive power before dt may grow (FIRE's N_min). Default 5.
+    pub n_min: usize,
+    /// dt growth factor. Default 1.1.
+    pub f_inc: Real,
+    /// dt shrink factor on negative power. Default 0.5.
+    pub f_dec: Real,
+    /// Initial mixing α. Default 0.1.
+    pub alpha_start: Real,
+    /// α decay. Default 0.99.
+    pub f_alpha: Real,
+}
+
+impl Default for FireParams {
+    fn default() -> Self {
+        Self {
+            dt_initial: 0.05,
+            dt_max: 0.5,
+            n_min: 5,
+            f_inc: 1.1,
+            f_dec: 0.5,
+            alpha_start: 0.1,
+            f_alpha: 0.99,
+        }
+    }
+}
+
+/// Everything a solve needs, with documented defaults.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverParams {
+    pub scheme: Scheme,
+    /// Equilibrium tolerances; `tolerances.net_force` (default 1e-4 γ) is the paper's
+    /// convergence criterion, the others are checked too.
+    pub tolerances: Tolerances,
+    /// Iteration cap (FIRE steps, or paper iterations). Default 200 000.
+    pub max_iterations: usize,
+    /// Neighbour-list skin in R0. Default 0.3.
+    pub skin: Real,
+    pub paper: PaperParams,
+    pub fire: FireParams,
+}
+
+impl Default for SolverParams {
+    fn default() -> Self {
+        Self {
+            scheme: Scheme::Fire,
+            tolerances: Tolerances::default(),
+            max_iterations: 200_000,
+            skin: 0.3,
+            paper: PaperParams::default(),
+            fire: FireParams::default(),
+        }
+    }
+}
+
+/// Why a solve stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StopReason {
+    /// All equilibrium conditions hold within the tolerances.
+    Converged,
+    /// The iteration cap was reached.
+    IterationCap,
+    /// No force solves eq. (10) for the required deformation (beyond the maximum of x(f)):
+    /// the Morse–Witten validity limit. Names the contact and its more deformed bubble.
+    ValidityExceeded {
+        bubble: usize,
+        partner: usize,
+        force: Real,
+    },
+    /// A non-finite value appeared (named).
+    NonFinite { what: String },
+    /// The residual grew for a sustained run of iterations.
+    Diverged { residual: Real },
+    /// The scheme's own stopping test passed but another equilibrium condition fails
+    /// (for the paper's scheme: eq. 10 or 11 residuals, overlaps).
+    ConditionsFailed { which: String },
+}
+
+impl fmt::Display for StopReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StopReason::Converged => write!(f, "converged"),
+            StopReason::IterationCap => write!(f, "iteration cap reached"),
+            StopReason::ValidityExceeded {
+                bubble,
+                partner,
+                force,
+            } => write!(
+                f,
+                "Morse-Witten validity exceeded: eq. (10) has no solution at bubble {bubble} \
+                 (contact with bubble {partner}, force {force:.4}): the required deformation \
+                 lies beyond the maximum of x(f)"
+            ),
+            StopReason::NonFinite { what } => write!(f, "non-finite value: {what}"),
+            StopReason::Diverged { residual } => {
+                write!(f, "diverged: residual grew to {residual:.3e}")
+            }
+            StopReason::ConditionsFailed { which } => {
+                write!(f, "net force converged but {which}")
+            }
+        }
+    }
+}
+
+/// The outcome of a solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolveReport {
+    pub scheme: Scheme,
+    pub converged: bool,
+    pub stop: StopReason,
+    /// Iterations (FIRE steps or paper iterations).
+    pub iterations: usize,
+    /// Largest net force |eq. 13| at the end (γ).
+    pub max_net_force: Real,
+    /// Contacts in the final network that were not in the starting one.
+    pub contacts_added: usize,
+    /// Contacts of the starting network absent from the final one.
+    pub contacts_removed: usize,
+    /// Total contact creations plus removals over all iterations (flicker shows here).
+    pub contact_changes: usize,
+    /// Residuals of all equilibrium conditions of the final state.
+    pub conditions: EquilibriumCheck,
+    /// For the paper scheme: largest |F_ij − F_ji| before the averaging of step (C) in the
+    /// last iteration. Zero for the default scheme, which has one force per contact.
+    pub action_reaction_residual: Real,
+    /// When the conditions other than net force fail at the end, which one (a sentence).
+    pub failed_condition: Option<String>,
+}
+
+/// Relax `foam` towards equilibrium with `params`. The foam is updated in place; on failure
+/// it holds the last good state, and the report says why it stopped.
+pub fn relax(foam: &mut Foam, params: &SolverParams) -> SolveReport {
+    let start = contact_keys(foam);
+    let mut outcome = match params.scheme {
+        Scheme::Fire => fire::relax(foam, params),
+        Scheme::Paper => paper::relax(foam, params),
+    };
+    let end = contact_keys(foam);
+    let conditions = crate::equilibrium::check(foam);
+    let failed_condition = conditions.failure(&params.tolerances);
+    // The scheme's own stop is honoured, but "converged" is decided by the full check.
+    if let (StopReason::Converged, Some(which)) = (&outcome.stop, &failed_condition) {
+        outcome.stop = StopReason::ConditionsFailed {
+            which: which.clone(),
+        };
+    }
+    SolveReport {
+        scheme: params.scheme,
+        converged: outcome.stop == StopReason::Converged,
+        stop: outcome.stop,
+        iterations: outcome.iterations,
+        max_net_force: conditions.net_force.value,
+        contacts_added: end.difference(&start).count(),
+        contacts_removed: start.difference(&end).count(),
+        contact_changes: outcome.contact_changes,
+        conditions,
+        action_reaction_residual: outcome.action_reaction_residual,
+        failed_condition,
+    }
+}
+
+/// What a scheme reports back to [`relax`].
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct SchemeOutcome {
+    pub stop: StopReason,
+    pub iterations: usize,
+    pub contact_changes: usize,
+    pub action_reaction_residual: Real,
+}
+
+/// Contacts as (i, j, shift) keys with i < j.
+fn contact_keys(foam: &Foam) -> HashSet<(u32, u32, i32, i32)> {
+    let cs = &foam.contacts;
+    (0..cs.len())
+        .map(|c| {
+            let (i, j, s) = (cs.i[c], cs.j[c], cs.shift[c]);
+            if i < j {
+                (i, j, s.x, s.y)
+            } else {
+                (j, i, -s.x, -s.y)
+            }
+        })
+        .collect()
+}

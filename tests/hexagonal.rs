@@ -1,0 +1,143 @@
+//! The ordered hexagonal monodisperse foam (Figure 6a; physics notes, Reference 2): by symmetry
+//! all six forces are equal and eq. (10) with the geometry give x/R = k f − f²/8 =
+//! 1 − sqrt(φh / (φh + Δφ)), k = (6 − √3π)/(2π), ε = (3/2π)(x/R) f.
+
+use mwfoam::analysis::energy_per_bubble;
+use mwfoam::foam::Foam;
+use mwfoam::generate::hexagonal;
+use mwfoam::math::Vec2;
+use mwfoam::solver::{relax, SolverParams, StopReason};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::f64::consts::PI;
+
+const PHI_H: f64 = PI / (2.0 * 1.732_050_807_568_877_2);
+
+fn phi_c() -> f64 {
+    1.0 - PHI_H
+}
+
+/// Reference 2 of the physics notes: (Δφ, f, ε Morse–Witten, ε Princen).
+const REFERENCE: [(f64, f64, f64, f64); 6] = [
+    (0.001, 0.006251, 1.644207e-06, 1.639469e-06),
+    (0.002, 0.012606, 6.625696e-06, 6.586354e-06),
+    (0.005, 0.032351, 4.240482e-05, 4.171456e-05),
+    (0.010, 0.068009, 1.775589e-04, 1.707515e-04),
+    (0.015, 0.108405, 4.228123e-04, 3.936631e-04),
+    (0.020, 0.156410, 8.100918e-04, 7.181254e-04),
+];
+
+/// The analytic Morse–Witten force of the hexagonal foam at Δφ.
+fn analytic_force(dphi: f64) -> f64 {
+    let k = (6.0 - 3f64.sqrt() * PI) / (2.0 * PI);
+    let x = 1.0 - (PHI_H / (PHI_H + dphi)).sqrt();
+    4.0 * (k - (k * k - x / 2.0).sqrt())
+}
+
+/// Princen's exact excess energy at liquid fraction φ.
+fn princen(phi: f64) -> f64 {
+    let s3 = 3f64.sqrt();
+    let c = 2.0 * s3 - PI;
+    let u = (2.0 * s3 * phi / c).sqrt();
+    (4.0 * s3 - 2.0 * c * u) / (2.0 * (PI * (2.0 * s3 - c * u * u)).sqrt()) - 1.0
+}
+
+fn tight() -> SolverParams {
+    let mut p = SolverParams::default();
+    // The forces must match to 1e-4 relative at f ≈ 0.006: the net force must be far smaller.
+    p.tolerances.net_force = 1e-10;
+    p
+}
+
+fn assert_analytic(foam: &Foam, dphi: f64, eps_mw: f64, label: &str) {
+    let f = analytic_force(dphi);
+    assert_eq!(foam.contacts.len(), 3 * foam.len(), "{label}: six contacts per bubble");
+    for &fc in &foam.contacts.force {
+        assert!(
+            ((fc - f) / f).abs() < 1e-4,
+            "{label} Δφ = {dphi}: force {fc} vs analytic {f}"
+        );
+    }
+    let eps = energy_per_bubble(foam);
+    assert!(
+        ((eps - eps_mw) / eps_mw).abs() < 1e-4,
+        "{label} Δφ = {dphi}: ε {eps} vs tabulated {eps_mw}"
+    );
+    println!(
+        "{label:>10} Δφ = {dphi:.3}  f = {:.6} (analytic {f:.6})  ε = {eps:.6e}  MW table {eps_mw:.6e}  \
+         Princen {:.6e} (table {:.6e})",
+        foam.contacts.force[0],
+        princen(phi_c() - dphi),
+        REFERENCE.iter().find(|r| r.0 == dphi).unwrap().3,
+    );
+}
+
+#[test]
+fn analytic_force_and_princen_formula_reproduce_the_reference_table() {
+    for &(dphi, f, _, eps_p) in &REFERENCE {
+        assert!((analytic_force(dphi) - f).abs() < 1e-6);
+        assert!(((princen(phi_c() - dphi) - eps_p) / eps_p).abs() < 1e-5);
+    }
+}
+
+#[test]
+fn stepped_down_from_the_wet_limit_matches_the_analytic_solution() {
+    let mut foam = hexagonal(6, 6, phi_c()).unwrap();
+    let params = tight();
+    for &(dphi, _, eps_mw, _) in &REFERENCE {
+        foam.set_liquid_fraction(phi_c() - dphi).unwrap();
+        let report = relax(&mut foam, &params);
+        assert!(report.converged, "Δφ = {dphi}: {}", report.stop);
+        assert!(report.conditions.passes(&params.tolerances));
+        assert_analytic(&foam, dphi, eps_mw, "stepped");
+    }
+}
+
+#[test]
+fn perturbed_lattice_relaxes_to_the_analytic_solution() {
+    let params = tight();
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for &(dphi, _, eps_mw, _) in &REFERENCE {
+        let mut foam = hexagonal(6, 6, phi_c() - dphi).unwrap();
+        let moved: Vec<Vec2> = foam
+            .positions()
+            .iter()
+            .map(|p| *p + 1e-3 * Vec2::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5))
+            .collect();
+        foam.set_positions(&moved);
+        let report = relax(&mut foam, &params);
+        assert!(report.converged, "Δφ = {dphi}: {}", report.stop);
+        assert!(report.iterations > 0, "a perturbed lattice is not in equilibrium");
+        assert_analytic(&foam, dphi, eps_mw, "perturbed");
+    }
+}
+
+#[test]
+fn beyond_the_validity_limit_the_solver_says_so() {
+    // No solution past x/R = 2k², Δφ ≈ 0.02937.
+    let mut foam = hexagonal(6, 6, phi_c() - 0.03).unwrap();
+    let report = relax(&mut foam, &SolverParams::default());
+    assert!(!report.converged);
+    assert!(
+        matches!(report.stop, StopReason::ValidityExceeded { .. }),
+        "{}",
+        report.stop
+    );
+    assert!(report.to_string_lossless().contains("validity"));
+    for p in foam.positions() {
+        assert!(p.is_finite());
+    }
+    for c in 0..foam.contacts.len() {
+        assert!(foam.contacts.force[c].is_finite());
+    }
+}
+
+trait Describe {
+    fn to_string_lossless(&self) -> String;
+}
+
+impl Describe for mwfoam::solver::SolveReport {
+    fn to_string_lossless(&self) -> String {
+        self.stop.to_string()
+    }
+}
