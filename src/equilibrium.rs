@@ -19,22 +19,42 @@ use crate::morse_witten::{g_between, overlap_eq17, quadratic_coefficient, rho, G
 use std::collections::HashSet;
 use std::f64::consts::PI;
 
-/// Tolerances of the equilibrium test. Defaults: net force 1e-4 γ (the paper's criterion);
+/// Tolerances of the equilibrium test. Defaults: net force 1e-4 γ (the paper's criterion;
+/// an optional relative limit, off by default, also bounds it by a fraction of the mean
+/// contact force — near jamming, where forces are ~1e-3 γ, that keeps them accurate, but
+/// above jamming it makes FIRE chase vanishing overlaps for 10^5 steps);
 /// eqs. (10) and (11) to 1e-8 R0 (deformations near jamming are ~1e-4 R0, so this is a
 /// relative accuracy of 1e-4 there and far better deeper in); overlap by eq. (17) 1e-8 R0;
 /// a force counts as negative below −1e-12 γ.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tolerances {
+    /// Largest allowed net force (γ).
     pub net_force: Real,
+    /// Largest allowed net force relative to the mean contact force (0: not used).
+    pub relative_net_force: Real,
     pub deformation: Real,
     pub overlap: Real,
     pub negative_force: Real,
+}
+
+impl Tolerances {
+    /// The net-force limit for a state whose mean contact force is `mean_force`:
+    /// min(net_force, relative_net_force × mean_force), or net_force alone if the relative
+    /// limit is 0.
+    pub fn net_force_limit(&self, mean_force: Real) -> Real {
+        if self.relative_net_force > 0.0 {
+            self.net_force.min(self.relative_net_force * mean_force)
+        } else {
+            self.net_force
+        }
+    }
 }
 
 impl Default for Tolerances {
     fn default() -> Self {
         Self {
             net_force: 1e-4,
+            relative_net_force: 0.0,
             deformation: 1e-8,
             overlap: 1e-8,
             negative_force: 1e-12,
@@ -76,6 +96,8 @@ pub struct EquilibriumCheck {
     pub eq11: Worst,
     /// max |net force| of eq. (13) (bubble index).
     pub net_force: Worst,
+    /// Mean contact force (0 without contacts), the scale of the relative net-force test.
+    pub mean_force: Real,
     /// max (−F_ij), i.e. the most negative force, 0 if none (contact index).
     pub negative_force: Worst,
     /// The largest eq. (17) overlap of a non-contacting pair (None if none is positive).
@@ -97,10 +119,16 @@ impl EquilibriumCheck {
                 self.eq11.value, self.eq11.at, tol.deformation
             ));
         }
-        if !(self.net_force.value <= tol.net_force) {
+        let limit = tol.net_force_limit(self.mean_force);
+        if !(self.net_force.value <= limit) {
             return Some(format!(
-                "net force {:.3e} on bubble {:?} exceeds {:.1e}",
-                self.net_force.value, self.net_force.at, tol.net_force
+                "net force {:.3e} on bubble {:?} exceeds {:.1e} (min of {:.1e} γ and {:.1e} × mean force {:.3e})",
+                self.net_force.value,
+                self.net_force.at,
+                limit,
+                tol.net_force,
+                tol.relative_net_force,
+                self.mean_force
             ));
         }
         if !(self.negative_force.value <= tol.negative_force) {
@@ -158,10 +186,16 @@ pub fn check(foam: &Foam) -> EquilibriumCheck {
     for (b, f) in foam.net_forces().iter().enumerate() {
         net_force.offer(f.length(), b);
     }
+    let mean_force = if cs.is_empty() {
+        0.0
+    } else {
+        cs.force.iter().sum::<Real>() / cs.len() as Real
+    };
     EquilibriumCheck {
         eq10,
         eq11,
         net_force,
+        mean_force,
         negative_force,
         overlap: worst_overlap(foam),
     }

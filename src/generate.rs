@@ -6,10 +6,13 @@
 //! - [`lognormal_radii`]: radii from a log-normal distribution, then shifted and scaled so the
 //!   sample has mean exactly 1 and coefficient of variation exactly `cv` (the polydispersity
 //!   users set; see the physics notes). Refused if that would make a radius ≤ 0.05.
-//! - [`random_unjammed`]: uniformly random centres in a square box at liquid fraction φ, then
-//!   a soft-disk relaxation (harmonic overlap energy ½ Σ (R_i + R_j − d)², minimised by FIRE)
-//!   of disks inflated by 0.1 %, which leaves an overlap-free configuration for any φ above
-//!   jamming (liquid fraction ≳ 0.16 for these distributions). Deterministic for a seed.
+//! - [`random_unjammed`]: uniformly random centres in a square box at liquid fraction 0.5,
+//!   compressed affinely to the target φ in ten steps, each followed by a soft-disk
+//!   relaxation (harmonic overlap energy ½ Σ (R_i + R_j − d)², minimised by FIRE) of disks
+//!   inflated by 0.5 %, stopped once every pair of true disks is at least 1e-3 R0 apart
+//!   (the inflation buys that gap without chasing the last overlaps of a floppy packing).
+//!   This works for any φ comfortably above jamming (liquid fraction ≳ 0.17 for these
+//!   distributions). Deterministic for a seed.
 
 use crate::bubbles::Bubbles;
 use crate::foam::{Foam, FoamError};
@@ -84,24 +87,41 @@ pub fn random_unjammed(n: usize, cv: Real, phi: Real, seed: u64) -> Result<Foam,
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let radii = lognormal_radii(n, cv, &mut rng)?;
-    let area: Real = radii.iter().map(|r| PI * r * r).sum::<Real>() / (1.0 - phi);
-    let side = area.sqrt();
-    let bx = PeriodicBox::new(side, side).map_err(FoamError::from)?;
+    let disk_area: Real = radii.iter().map(|r| PI * r * r).sum();
+    let side_at = |liquid: Real| (disk_area / (1.0 - liquid)).sqrt();
+    let phi_start = phi.max(0.5);
+    let side0 = side_at(phi_start);
     let mut pos: Vec<Vec2> = (0..n)
-        .map(|_| Vec2::new(rng.random::<Real>() * side, rng.random::<Real>() * side))
+        .map(|_| Vec2::new(rng.random::<Real>() * side0, rng.random::<Real>() * side0))
         .collect();
-    let inflated: Vec<Real> = radii.iter().map(|r| r * 1.001).collect();
-    let overlap = soft_disk_fire(&bx, &mut pos, &inflated);
-    if overlap > 1e-9 {
+    let steps = 10;
+    let mut side = side0;
+    let mut overlap = 0.0;
+    for k in 1..=steps {
+        let liquid = phi_start + (phi - phi_start) * k as Real / steps as Real;
+        let new_side = side_at(liquid);
+        for p in pos.iter_mut() {
+            *p *= new_side / side;
+        }
+        side = new_side;
+        let bx = PeriodicBox::new(side, side).map_err(FoamError::from)?;
+        overlap = soft_disk_fire(&bx, &mut pos, &radii);
+    }
+    if overlap > 0.0 {
         return Err(GenerateError::Jammed(overlap));
     }
+    let bx = PeriodicBox::new(side, side).map_err(FoamError::from)?;
     let pos: Vec<Vec2> = pos.iter().map(|p| bx.wrap(*p)).collect();
     Ok(Foam::new(bx, Bubbles::new(pos, radii).map_err(FoamError::from)?)?)
 }
 
-/// Minimise ½ Σ (R_i + R_j − d)² over overlapping pairs with FIRE; returns the largest
-/// remaining overlap.
-fn soft_disk_fire(bx: &PeriodicBox, pos: &mut [Vec2], radii: &[Real]) -> Real {
+/// Minimise ½ Σ (R'_i + R'_j − d)² over overlapping pairs of disks inflated by 0.5 % with
+/// FIRE, until every pair of true disks is 1e-3 apart; returns the largest remaining
+/// overlap R_i + R_j − d of the true disks (negative: a gap).
+fn soft_disk_fire(bx: &PeriodicBox, pos: &mut [Vec2], true_radii: &[Real]) -> Real {
+    const INFLATION: Real = 1.005;
+    const GAP: Real = 1e-3;
+    let radii: Vec<Real> = true_radii.iter().map(|r| r * INFLATION).collect();
     let n = pos.len();
     let mut grid = CellGrid::new();
     let mut pairs = Vec::new();
@@ -114,23 +134,23 @@ fn soft_disk_fire(bx: &PeriodicBox, pos: &mut [Vec2], radii: &[Real]) -> Real {
             for p in pos.iter_mut() {
                 *p = bx.wrap(*p);
             }
-            grid.candidate_pairs(bx, pos, radii, 0.5, &mut pairs);
+            grid.candidate_pairs(bx, pos, &radii, 0.5, &mut pairs);
         }
         force.fill(Vec2::ZERO);
-        worst = 0.0;
+        worst = -Real::INFINITY;
         for p in &pairs {
             let (i, j) = (p.i as usize, p.j as usize);
             let d = bx.displacement(pos[i], pos[j], p.shift);
             let dist = d.length();
+            worst = worst.max(true_radii[i] + true_radii[j] - dist);
             let overlap = radii[i] + radii[j] - dist;
             if overlap > 0.0 {
-                worst = worst.max(overlap);
                 let f = overlap * d / dist;
                 force[i] -= f;
                 force[j] += f;
             }
         }
-        if worst < 1e-12 {
+        if worst < -GAP {
             break;
         }
         let power: Real = force.iter().zip(&vel).map(|(f, v)| f.dot(*v)).sum();

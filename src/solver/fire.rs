@@ -252,7 +252,13 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
             };
             break;
         }
-        if fmax < params.tolerances.net_force {
+        let (sum, count) = cand
+            .force
+            .iter()
+            .filter(|f| **f > 0.0)
+            .fold((0.0, 0usize), |(s, k), f| (s + f, k + 1));
+        let mean_force = if count > 0 { sum / count as Real } else { 0.0 };
+        if fmax <= params.tolerances.net_force_limit(mean_force) {
             outcome.stop = StopReason::Converged;
             break;
         }
