@@ -17,6 +17,7 @@ pub mod equilibrium;
 pub mod foam;
 pub mod generate;
 pub mod grid;
+pub mod io;
 pub mod math;
 pub mod morse_witten;
 pub mod solver;

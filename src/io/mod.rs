@@ -1,0 +1,664 @@
+//! Files: the JSON state, extended XYZ, plain `x y r` text, CSV tables.
+//!
+//! | format | read | write | keeps contacts |
+//! |---|---|---|---|
+//! | JSON state ([`state`], schema `mwfoam-state/1`) | [`read_state`], [`read_state_record`] | [`write_state`] | yes: shifts, forces, x_ij, x_ji, exactly |
+//! | extended XYZ ([`xyz`], OVITO/ASE) | [`read_xyz`] | [`write_xyz`] | no (per-bubble energy and coordination are written) |
+//! | plain text ([`text`], `x y r` per line, box given separately) | [`read_text`] | — | no |
+//! | CSV tables | — | [`write_csv`], [`CsvTable`] | — |
+//!
+//! [`read_input`] picks the reader from the file extension (`.json`, `.xyz`/`.extxyz`,
+//! anything else is plain text and needs the box).
+//!
+//! # Validation
+//!
+//! Every reader checks its input and fails with an [`IoError`] whose message names the file,
+//! the line (1-based) or JSON field, and the bubble or contact at fault: non-finite or
+//! non-positive radii, non-finite coordinates, a non-positive box, fewer than 2 bubbles,
+//! two centres closer than 1e-9 R0 after wrapping (R0 the mean radius; both bubbles are
+//! named), a bubble diameter above half the shorter box side
+//! ([`crate::foam::FoamError::BubbleTooLarge`]), truncated or malformed files, wrong column
+//! counts, unparsable numbers, duplicate or inconsistent header counts.
+//!
+//! What is suspicious but readable is returned as data in [`Loaded::warnings`] (the library
+//! never prints): above all a radius column that is really a diameter. A foam's disks cover
+//! the fraction 1 − φ < 1 of the box, so when Σ π r² / (Lx Ly) > 1 the column cannot hold
+//! radii; with r/2 the coverage would be a quarter of that. Positions outside the box are
+//! wrapped into it and counted in [`Loaded::wrapped`] (contact image shifts are adjusted so
+//! every contact joins the same two bubble images).
+//!
+//! # Writing
+//!
+//! Every writer goes through [`write_atomic`]: the bytes go to `<path>.tmp` in the same
+//! directory, are synced, and the temporary file is renamed over `<path>`, so an interrupted
+//! run leaves either the old file or the new one, never half a file.
+
+pub mod state;
+pub mod text;
+pub mod xyz;
+
+pub use state::{
+    read_state, read_state_record, write_state, ContactDetail, ParamsRecord, StateRecord,
+    STATE_SCHEMA,
+};
+pub use text::read_text;
+pub use xyz::{read_xyz, write_xyz};
+
+use crate::bubbles::Bubbles;
+use crate::contacts::ContactStore;
+use crate::foam::{Foam, FoamError};
+use crate::math::{Real, Vec2};
+use crate::space::PeriodicBox;
+use std::collections::HashMap;
+use std::fmt;
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Where in a file something went wrong: the file, and when known the line (1-based),
+/// column and JSON field. Displays as `foam.xyz, line 7` or `state.json, field radii[3]`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Location {
+    pub path: PathBuf,
+    pub line: Option<usize>,
+    pub column: Option<usize>,
+    pub field: Option<String>,
+}
+
+impl Location {
+    /// The whole file.
+    pub fn file(path: &Path) -> Self {
+        Self {
+            path: path.to_path_buf(),
+            line: None,
+            column: None,
+            field: None,
+        }
+    }
+
+    /// A line of the file (1-based).
+    pub fn line(path: &Path, line: usize) -> Self {
+        Self {
+            line: Some(line),
+            ..Self::file(path)
+        }
+    }
+
+    /// A field of a JSON file, e.g. `radii[3]`.
+    pub fn field(path: &Path, field: impl Into<String>) -> Self {
+        Self {
+            field: Some(field.into()),
+            ..Self::file(path)
+        }
+    }
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.path.display())?;
+        if let Some(l) = self.line {
+            write!(f, ", line {l}")?;
+        }
+        if let Some(c) = self.column {
+            write!(f, ", column {c}")?;
+        }
+        if let Some(field) = &self.field {
+            write!(f, ", field {field}")?;
+        }
+        Ok(())
+    }
+}
+
+fn line_note(line: &Option<usize>) -> String {
+    match line {
+        Some(l) => format!(" (line {l})"),
+        None => String::new(),
+    }
+}
+
+/// Why a file could not be read or written. Every message starts with the [`Location`]
+/// (boxed to keep the error small).
+#[derive(Debug, thiserror::Error)]
+pub enum IoError {
+    #[error("{at}: cannot {action}: {source}")]
+    Io {
+        at: Box<Location>,
+        action: &'static str,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{at}: malformed JSON: {message}")]
+    Json { at: Box<Location>, message: String },
+    #[error("{at}: the file is truncated: {detail}")]
+    Truncated { at: Box<Location>, detail: String },
+    #[error(
+        "{at}: unexpected line after the {expected} bubbles announced on line 1 (only \
+         single-frame files are read; is the count on line 1 right?)"
+    )]
+    ExtraLines { at: Box<Location>, expected: usize },
+    #[error("{at}: expected {expected} columns ({layout}), found {found}")]
+    Columns {
+        at: Box<Location>,
+        expected: usize,
+        found: usize,
+        layout: String,
+    },
+    #[error("{at}: cannot parse {field} {text:?} as a number")]
+    Number {
+        at: Box<Location>,
+        field: String,
+        text: String,
+    },
+    #[error(
+        "{at}: the comment line has no Lattice=\"Lx 0 0 0 Ly 0 0 0 Lz\" (the periodic box); \
+         add it, or read the file as plain `x y r` text with the box given separately"
+    )]
+    MissingLattice { at: Box<Location> },
+    #[error("{at}: Properties={properties} has no {column} column")]
+    MissingColumn {
+        at: Box<Location>,
+        column: String,
+        properties: String,
+    },
+    #[error("{at}: {detail}")]
+    BadHeader { at: Box<Location>, detail: String },
+    #[error("{at}: duplicate header key {key:?}")]
+    DuplicateKey { at: Box<Location>, key: String },
+    #[error("{at}: {what} is {declared} but {found} found")]
+    CountMismatch {
+        at: Box<Location>,
+        what: String,
+        declared: usize,
+        found: usize,
+    },
+    #[error("{at}: bubble {bubble}: radius {radius} is not finite and positive")]
+    BadRadius {
+        at: Box<Location>,
+        bubble: usize,
+        radius: Real,
+    },
+    #[error("{at}: bubble {bubble}: {axis} coordinate {value} is not finite")]
+    BadCoordinate {
+        at: Box<Location>,
+        bubble: usize,
+        axis: char,
+        value: Real,
+    },
+    #[error("{at}: box sides must be finite and positive, got Lx = {lx}, Ly = {ly}")]
+    BadBox {
+        at: Box<Location>,
+        lx: Real,
+        ly: Real,
+    },
+    #[error("{at}: a foam needs at least 2 bubbles, found {found}")]
+    TooFewBubbles { at: Box<Location>, found: usize },
+    #[error(
+        "{at}: bubbles {first}{} and {second}{} have coincident centres: distance {distance:e} \
+         after wrapping into the box, below 1e-9 R0", line_note(.first_line), line_note(.second_line)
+    )]
+    CoincidentCentres {
+        at: Box<Location>,
+        first: usize,
+        second: usize,
+        first_line: Option<usize>,
+        second_line: Option<usize>,
+        distance: Real,
+    },
+    /// A foam-level check failed, above all [`FoamError::BubbleTooLarge`].
+    #[error("{at}: {source}{hint}")]
+    Foam {
+        at: Box<Location>,
+        #[source]
+        source: FoamError,
+        /// Extra advice (e.g. "is the radius column a diameter?"), empty if none.
+        hint: String,
+    },
+    #[error("{at}: contact {contact}: {detail}")]
+    BadContact {
+        at: Box<Location>,
+        contact: usize,
+        detail: String,
+    },
+    #[error(
+        "{at}: unsupported schema {found:?} (this mwfoam reads {})",
+        state::STATE_SCHEMA
+    )]
+    Schema { at: Box<Location>, found: String },
+    #[error("{at}: {detail}")]
+    BadParameter { at: Box<Location>, detail: String },
+    #[error(
+        "{at}: a plain `x y r` file does not carry the box: give it (Lx Ly), or use extended \
+         XYZ with Lattice= or a JSON state"
+    )]
+    NeedBox { at: Box<Location> },
+    #[error(
+        "{at}: extended XYZ comment key {key:?} must be non-empty, without spaces, quotes or '='"
+    )]
+    BadCommentKey { at: Box<Location>, key: String },
+}
+
+impl IoError {
+    /// Where the error happened.
+    pub fn location(&self) -> &Location {
+        match self {
+            IoError::Io { at, .. }
+            | IoError::Json { at, .. }
+            | IoError::Truncated { at, .. }
+            | IoError::ExtraLines { at, .. }
+            | IoError::Columns { at, .. }
+            | IoError::Number { at, .. }
+            | IoError::MissingLattice { at }
+            | IoError::MissingColumn { at, .. }
+            | IoError::BadHeader { at, .. }
+            | IoError::DuplicateKey { at, .. }
+            | IoError::CountMismatch { at, .. }
+            | IoError::BadRadius { at, .. }
+            | IoError::BadCoordinate { at, .. }
+            | IoError::BadBox { at, .. }
+            | IoError::TooFewBubbles { at, .. }
+            | IoError::CoincidentCentres { at, .. }
+            | IoError::Foam { at, .. }
+            | IoError::BadContact { at, .. }
+            | IoError::Schema { at, .. }
+            | IoError::BadParameter { at, .. }
+            | IoError::NeedBox { at }
+            | IoError::BadCommentKey { at, .. } => at,
+        }
+    }
+}
+
+/// A foam read from a file, with what the reader noticed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Loaded {
+    /// The foam, positions wrapped into the box (contacts only from a JSON state).
+    pub foam: Foam,
+    /// Suspicious but readable things, one sentence each (e.g. radius vs diameter).
+    pub warnings: Vec<String>,
+    /// How many bubble centres lay outside the box and were wrapped into it.
+    pub wrapped: usize,
+}
+
+/// Read any supported input: `.json` as a JSON state, `.xyz`/`.extxyz` as extended XYZ,
+/// anything else as plain `x y r` text, which needs `box_sides` = (Lx, Ly). A box given
+/// for a JSON or XYZ file is refused (the file carries its own).
+pub fn read_input(path: &Path, box_sides: Option<(Real, Real)>) -> Result<Loaded, IoError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    let own_box = |what: &str| IoError::BadParameter {
+        at: Location::file(path).into(),
+        detail: format!("{what} carries its own box; do not give one"),
+    };
+    match ext.as_deref() {
+        Some("json") => match box_sides {
+            None => read_state(path),
+            Some(_) => Err(own_box("a JSON state")),
+        },
+        Some("xyz") | Some("extxyz") => match box_sides {
+            None => read_xyz(path),
+            Some(_) => Err(own_box("an extended XYZ file")),
+        },
+        _ => match box_sides {
+            Some((lx, ly)) => read_text(path, lx, ly),
+            None => Err(IoError::NeedBox {
+                at: Location::file(path).into(),
+            }),
+        },
+    }
+}
+
+/// Write `bytes` to `path` atomically: to `<path>.tmp` in the same directory, synced, then
+/// renamed over `path`. On failure the temporary file is removed and `path` is untouched.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
+    let tmp = tmp_path(path);
+    let io_err = |action: &'static str, source: std::io::Error| IoError::Io {
+        at: Location::file(path).into(),
+        action,
+        source,
+    };
+    let result = (|| {
+        let mut f = fs::File::create(&tmp).map_err(|e| io_err("create the temporary file", e))?;
+        f.write_all(bytes).map_err(|e| io_err("write", e))?;
+        f.sync_all().map_err(|e| io_err("sync", e))?;
+        drop(f);
+        fs::rename(&tmp, path).map_err(|e| io_err("rename the temporary file over", e))
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// `<path>.tmp`, the temporary file of [`write_atomic`].
+pub fn tmp_path(path: &Path) -> PathBuf {
+    let mut name = path
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
+    name.push(".tmp");
+    path.with_file_name(name)
+}
+
+/// The file as text, without a leading UTF-8 byte-order mark.
+pub(crate) fn read_to_string(path: &Path) -> Result<String, IoError> {
+    let mut text = fs::read_to_string(path).map_err(|source| IoError::Io {
+        at: Location::file(path).into(),
+        action: "read",
+        source,
+    })?;
+    if text.starts_with('\u{feff}') {
+        text.drain(..'\u{feff}'.len_utf8());
+    }
+    Ok(text)
+}
+
+/// One CSV record: fields joined by commas, quoted (RFC 4180) when they contain a comma,
+/// a quote or a line break; no line terminator.
+pub fn csv_row<S: AsRef<str>>(fields: &[S]) -> String {
+    let mut out = String::new();
+    for (k, f) in fields.iter().enumerate() {
+        if k > 0 {
+            out.push(',');
+        }
+        let f = f.as_ref();
+        if f.contains([',', '"', '\n', '\r']) {
+            out.push('"');
+            out.push_str(&f.replace('"', "\"\""));
+            out.push('"');
+        } else {
+            out.push_str(f);
+        }
+    }
+    out
+}
+
+/// A number as a CSV/XYZ field: the shortest text that reads back to the same f64
+/// (`1.0`, `0.1`, `1e-7`, `NaN`, `inf`).
+pub fn fmt_real(x: Real) -> String {
+    format!("{x:?}")
+}
+
+/// Write a CSV table (header line, then one line per row, `\n` endings) atomically.
+pub fn write_csv<S: AsRef<str>>(
+    path: &Path,
+    header: &[&str],
+    rows: &[Vec<S>],
+) -> Result<(), IoError> {
+    let mut t = CsvTable::new(header);
+    for r in rows {
+        t.push(r);
+    }
+    t.write(path)
+}
+
+/// A CSV table built row by row and written atomically (rewrite the whole table after each
+/// row for a table that is always complete on disk).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CsvTable {
+    /// Lines written before the header as `# ...` (settings, seed, command); empty by default.
+    pub comments: Vec<String>,
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+impl CsvTable {
+    pub fn new(header: &[&str]) -> Self {
+        Self {
+            comments: Vec::new(),
+            header: header.iter().map(|s| s.to_string()).collect(),
+            rows: Vec::new(),
+        }
+    }
+
+    /// Append a row (its length should match the header's).
+    pub fn push<S: AsRef<str>>(&mut self, row: &[S]) {
+        self.rows
+            .push(row.iter().map(|s| s.as_ref().to_string()).collect());
+    }
+
+    /// The table as CSV text.
+    pub fn to_csv(&self) -> String {
+        let mut out = String::new();
+        for c in &self.comments {
+            for line in c.lines() {
+                out.push_str("# ");
+                out.push_str(line);
+                out.push('\n');
+            }
+        }
+        out.push_str(&csv_row(&self.header));
+        out.push('\n');
+        for r in &self.rows {
+            out.push_str(&csv_row(r));
+            out.push('\n');
+        }
+        out
+    }
+
+    pub fn write(&self, path: &Path) -> Result<(), IoError> {
+        write_atomic(path, self.to_csv().as_bytes())
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Shared validation of what a reader found.
+// ---------------------------------------------------------------------------------------
+
+/// What a reader parsed, before validation.
+pub(crate) struct Raw {
+    pub lx: Real,
+    pub ly: Real,
+    /// Where the box came from (for errors).
+    pub box_at: Location,
+    pub positions: Vec<Vec2>,
+    pub radii: Vec<Real>,
+    /// Where bubble b came from (its line or JSON field).
+    pub bubble_at: Vec<Location>,
+    pub contacts: Option<ContactStore>,
+    pub warnings: Vec<String>,
+}
+
+/// Σ π r² / (Lx Ly).
+fn coverage(radii: &[Real], lx: Real, ly: Real) -> Real {
+    radii
+        .iter()
+        .map(|r| std::f64::consts::PI * r * r)
+        .sum::<Real>()
+        / (lx * ly)
+}
+
+/// Validate and build the foam: box, count, radii, coordinates, size against box,
+/// coincident centres; wrap positions; add the radius-vs-diameter warning.
+pub(crate) fn build(path: &Path, raw: Raw) -> Result<Loaded, IoError> {
+    let Raw {
+        lx,
+        ly,
+        box_at,
+        positions,
+        radii,
+        bubble_at,
+        contacts,
+        mut warnings,
+    } = raw;
+    let bx = PeriodicBox::new(lx, ly).map_err(|_| IoError::BadBox {
+        at: box_at.into(),
+        lx,
+        ly,
+    })?;
+    let n = radii.len();
+    if n < 2 {
+        return Err(IoError::TooFewBubbles {
+            at: Location::file(path).into(),
+            found: n,
+        });
+    }
+    debug_assert_eq!(positions.len(), n);
+    for b in 0..n {
+        let r = radii[b];
+        if !(r.is_finite() && r > 0.0) {
+            return Err(IoError::BadRadius {
+                at: bubble_at[b].clone().into(),
+                bubble: b,
+                radius: r,
+            });
+        }
+        for (axis, value) in [('x', positions[b].x), ('y', positions[b].y)] {
+            if !value.is_finite() {
+                return Err(IoError::BadCoordinate {
+                    at: bubble_at[b].clone().into(),
+                    bubble: b,
+                    axis,
+                    value,
+                });
+            }
+        }
+    }
+    let cover = coverage(&radii, lx, ly);
+    let diameter_hint = cover > 1.0;
+    let wrapped_pos: Vec<Vec2> = positions.iter().map(|p| bx.wrap(*p)).collect();
+    let wrapped = positions
+        .iter()
+        .zip(&wrapped_pos)
+        .filter(|(a, b)| a != b)
+        .count();
+    let bubbles = Bubbles::new(positions, radii).map_err(|e| IoError::Foam {
+        at: Location::file(path).into(),
+        source: e.into(),
+        hint: String::new(),
+    })?;
+    let foam_err = |e: FoamError| {
+        let at = match &e {
+            FoamError::BubbleTooLarge { index, .. } => bubble_at[*index].clone(),
+            _ => Location::file(path),
+        };
+        let hint = if diameter_hint {
+            format!(
+                " (the disks cover {cover:.3} times the box area, which no foam can: is the \
+                 radius column a diameter?)"
+            )
+        } else {
+            String::new()
+        };
+        IoError::Foam {
+            at: at.into(),
+            source: e,
+            hint,
+        }
+    };
+    let mut foam = match contacts {
+        Some(cs) => Foam::with_contacts(bx, bubbles, cs).map_err(foam_err)?,
+        None => Foam::new(bx, bubbles).map_err(foam_err)?,
+    };
+    check_coincident(
+        path,
+        &bx,
+        &wrapped_pos,
+        foam.bubbles().mean_radius(),
+        &bubble_at,
+    )?;
+    if wrapped > 0 {
+        foam.wrap_positions();
+    }
+    if diameter_hint {
+        let quarter = cover / 4.0;
+        let plausible = if quarter < 1.0 {
+            format!(
+                "with r/2 they would cover {quarter:.3} (liquid fraction {:.3}), a plausible \
+                 foam",
+                1.0 - quarter
+            )
+        } else {
+            format!("even with r/2 they would cover {quarter:.3}: check the units")
+        };
+        warnings.push(format!(
+            "{}: the radius column may hold diameters: the disks cover Σπr²/(Lx Ly) = {cover:.3} \
+             of the box, more than 1, which no foam can (a foam's disks cover 1 − φ < 1); {plausible}. \
+             How to tell: with radii the nearest-neighbour centre distance is about r_i + r_j, \
+             with diameters about half that; if so, halve the column",
+            path.display()
+        ));
+    }
+    Ok(Loaded {
+        foam,
+        warnings,
+        wrapped,
+    })
+}
+
+/// Refuse two centres closer than 1e-9 R0 (minimum image, wrapped positions). Hash grid of
+/// cell size h = 1e-9 R0: O(N).
+fn check_coincident(
+    path: &Path,
+    bx: &PeriodicBox,
+    pos: &[Vec2],
+    r0: Real,
+    bubble_at: &[Location],
+) -> Result<(), IoError> {
+    let h = 1e-9 * r0;
+    if !(h > 0.0 && h.is_finite()) {
+        return Ok(());
+    }
+    let cell = |p: Vec2| ((p.x / h).floor() as i64, (p.y / h).floor() as i64);
+    let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::with_capacity(pos.len());
+    let (lx, ly) = (bx.lx(), bx.ly());
+    for (b, &p) in pos.iter().enumerate() {
+        // Images of p that may come within h of a point of the box.
+        for sx in -1..=1 {
+            for sy in -1..=1 {
+                let q = p + Vec2::new(sx as Real * lx, sy as Real * ly);
+                if q.x < -h || q.x > lx + h || q.y < -h || q.y > ly + h {
+                    continue;
+                }
+                let (cx, cy) = cell(q);
+                for dx in -1..=1 {
+                    for dy in -1..=1 {
+                        let Some(list) = grid.get(&(cx + dx, cy + dy)) else {
+                            continue;
+                        };
+                        for &other in list {
+                            let d = bx.min_image(pos[other], p).length();
+                            if d < h {
+                                return Err(IoError::CoincidentCentres {
+                                    at: Location::file(path).into(),
+                                    first: other,
+                                    second: b,
+                                    first_line: bubble_at[other].line,
+                                    second_line: bubble_at[b].line,
+                                    distance: d,
+                                });
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        grid.entry(cell(p)).or_default().push(b);
+    }
+    Ok(())
+}
+
+/// Split a line into whitespace-separated fields (spaces, tabs, a trailing `\r`).
+pub(crate) fn fields(line: &str) -> Vec<&str> {
+    line.split_whitespace().collect()
+}
+
+/// Parse a number of a line, naming the field on failure.
+pub(crate) fn parse_real(
+    text: &str,
+    at: impl FnOnce() -> Location,
+    field: &str,
+) -> Result<Real, IoError> {
+    text.parse::<Real>().map_err(|_| IoError::Number {
+        at: at().into(),
+        field: field.to_string(),
+        text: text.to_string(),
+    })
+}
+
+/// Lines of a text file with their 1-based numbers, `\r` stripped.
+pub(crate) fn numbered_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    text.split('\n')
+        .enumerate()
+        .map(|(k, l)| (k + 1, l.strip_suffix('\r').unwrap_or(l)))
+}
