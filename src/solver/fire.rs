@@ -201,6 +201,52 @@ fn initial_forces(foam: &Foam) -> ContactStore {
     out
 }
 
+/// Largest number of overlap-separating steps tried when the starting state asks for more
+/// than eq. (10) can give.
+const SEPARATION_STEPS: usize = 400;
+
+/// A start beyond the validity limit (typically a large affine compression step): push
+/// overlapping undeformed disks apart, c_i −= ¼ (R_i + R_j − d) n_ij, until the force solve
+/// succeeds, then let FIRE take over. Counted as iterations. A state whose overlaps cannot
+/// be relieved this way (a symmetric lattice) stays unsolvable and is reported as such.
+fn separate_overlaps(
+    state: &mut ForceState,
+    pos: &mut [Vec2],
+    start: &ContactStore,
+    outcome: &mut SchemeOutcome,
+) -> Option<ContactStore> {
+    let n = pos.len();
+    let mut push = vec![Vec2::ZERO; n];
+    for step in 0..SEPARATION_STEPS {
+        state.list.update(&state.bx, pos, &state.radii, 0.0);
+        push.fill(Vec2::ZERO);
+        for p in state.list.pairs() {
+            let (i, j) = (p.i as usize, p.j as usize);
+            let d = state.bx.displacement(pos[i], pos[j], p.shift);
+            let dist = d.length();
+            let overlap = state.radii[i] + state.radii[j] - dist;
+            if overlap > 0.0 {
+                let shove = 0.25 * overlap * d / dist;
+                push[i] -= shove;
+                push[j] += shove;
+            }
+        }
+        if push.iter().all(|v| v.length_squared() < 1e-30) {
+            return None;
+        }
+        for (p, v) in pos.iter_mut().zip(&push) {
+            *p += *v;
+        }
+        outcome.iterations += 1;
+        if step % 5 == 4 {
+            if let Ok(c) = state.evaluate(pos, start) {
+                return Some(c);
+            }
+        }
+    }
+    None
+}
+
 fn write_back(foam: &mut Foam, pos: &[Vec2], cand: &ContactStore) {
     let mut contacts = cand.clone();
     contacts.retain(|cs, c| cs.force[c] > 0.0);
@@ -229,10 +275,13 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
     let start = initial_forces(foam);
     let mut cand = match state.evaluate(&pos, &start) {
         Ok(c) => c,
-        Err(failed) => {
-            outcome.stop = stop_from_failure(&failed.0, failed.1);
-            return outcome;
-        }
+        Err(failed) => match separate_overlaps(&mut state, &mut pos, &start, &mut outcome) {
+            Some(c) => c,
+            None => {
+                outcome.stop = stop_from_failure(&failed.0, failed.1);
+                return outcome;
+            }
+        },
     };
     outcome.contact_changes += active_changes(&start, &cand);
     let mut velocity = vec![Vec2::ZERO; n];
