@@ -107,20 +107,20 @@ pub struct EquilibriumCheck {
 impl EquilibriumCheck {
     /// Which condition fails first at these tolerances, as a sentence; None if all hold.
     pub fn failure(&self, tol: &Tolerances) -> Option<String> {
-        if !(self.eq10.value <= tol.deformation) {
+        if exceeds(self.eq10.value, tol.deformation) {
             return Some(format!(
                 "eq. (10) residual {:.3e} at contact {:?} exceeds {:.1e}",
                 self.eq10.value, self.eq10.at, tol.deformation
             ));
         }
-        if !(self.eq11.value <= tol.deformation) {
+        if exceeds(self.eq11.value, tol.deformation) {
             return Some(format!(
                 "eq. (11) residual {:.3e} at contact {:?} exceeds {:.1e}",
                 self.eq11.value, self.eq11.at, tol.deformation
             ));
         }
         let limit = tol.net_force_limit(self.mean_force);
-        if !(self.net_force.value <= limit) {
+        if exceeds(self.net_force.value, limit) {
             return Some(format!(
                 "net force {:.3e} on bubble {:?} exceeds {:.1e} (min of {:.1e} γ and {:.1e} × mean force {:.3e})",
                 self.net_force.value,
@@ -131,7 +131,7 @@ impl EquilibriumCheck {
                 self.mean_force
             ));
         }
-        if !(self.negative_force.value <= tol.negative_force) {
+        if exceeds(self.negative_force.value, tol.negative_force) {
             return Some(format!(
                 "negative force {:.3e} at contact {:?}",
                 -self.negative_force.value, self.negative_force.at
@@ -151,6 +151,11 @@ impl EquilibriumCheck {
     pub fn passes(&self, tol: &Tolerances) -> bool {
         self.failure(tol).is_none()
     }
+}
+
+/// A residual above its limit; NaN counts as above.
+fn exceeds(value: Real, limit: Real) -> bool {
+    value.is_nan() || value > limit
 }
 
 /// Evaluate every condition on `foam` (its contacts must be indexed and their geometry

@@ -39,7 +39,7 @@ pub enum GenerateError {
 
 /// The hexagonal foam of `cols × rows` bubbles (R = 1) at liquid fraction `phi`.
 pub fn hexagonal(cols: usize, rows: usize, phi: Real) -> Result<Foam, GenerateError> {
-    if cols < 2 || rows < 2 || rows % 2 != 0 {
+    if cols < 2 || rows < 2 || !rows.is_multiple_of(2) {
         return Err(GenerateError::BadLattice { cols, rows });
     }
     if !(phi > 0.0 && phi < 1.0) {

@@ -193,7 +193,7 @@ fn initial_forces(foam: &Foam) -> ContactStore {
             (k, cs.force[c].max(0.0))
         })
         .collect();
-    entries.sort_by(|a, b| a.0.cmp(&b.0));
+    entries.sort_by_key(|e| e.0);
     let mut out = ContactStore::new();
     for ((i, j, sx, sy), f) in entries {
         out.push(i, j, crate::math::IVec2::new(sx, sy), f);

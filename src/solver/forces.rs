@@ -20,6 +20,9 @@
 //! validity limit. Solved by projected Newton (Bertsekas 1982): ε-binding set, conjugate
 //! gradients on the free set, projected Armijo line search.
 
+// The per-contact vectors are parallel structure-of-arrays, indexed together by contact.
+#![allow(clippy::needless_range_loop)]
+
 use crate::contacts::{ContactStore, Side};
 use crate::math::Real;
 use crate::morse_witten::{g_between, quadratic_coefficient};
