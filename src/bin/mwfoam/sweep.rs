@@ -1,0 +1,375 @@
+//! `mwfoam relax` and `mwfoam sweep`, and the sweep loop the demo shares.
+
+use crate::cli::{InputArgs, RelaxArgs, SolveArgs, SweepArgs};
+use crate::util::{command_line, ensure_dir, print_warnings, thread_pool, xyz_seed, CliError};
+use mwfoam::analysis::{self, Coordination};
+use mwfoam::foam::Foam;
+use mwfoam::io::{self, fmt_real, CsvTable, ParamsRecord, StateRecord};
+use mwfoam::solver::{self, SolveReport, SolverParams};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The columns of `sweep.csv`: the contract's eleven first, then extras.
+pub const SWEEP_COLUMNS: [&str; 15] = [
+    "phi",
+    "converged",
+    "iterations",
+    "max_net_force",
+    "energy_per_bubble",
+    "z",
+    "z_nonrattler",
+    "contacts",
+    "added",
+    "removed",
+    "wall_s",
+    "z_isostatic",
+    "n_rattlers",
+    "stop",
+    "reason",
+];
+
+/// A foam read from the command line's input, with the seed it records (if any).
+pub struct Input {
+    pub foam: Foam,
+    pub seed: Option<u64>,
+}
+
+/// Read INPUT (by extension) with the optional `--box`; print the reader's warnings.
+pub fn read_input(a: &InputArgs) -> Result<Input, CliError> {
+    let box_sides = a.box_sides.as_ref().map(|v| (v[0], v[1]));
+    let path = &a.input;
+    let is = |ext: &[&str]| {
+        path.extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| ext.iter().any(|x| e.eq_ignore_ascii_case(x)))
+    };
+    let (loaded, seed) = if is(&["json"]) && box_sides.is_none() {
+        let (loaded, rec) = io::read_state_record(path)?;
+        (loaded, rec.seed)
+    } else {
+        let loaded = io::read_input(path, box_sides)?;
+        let seed = if is(&["xyz", "extxyz"]) {
+            xyz_seed(path)
+        } else {
+            None
+        };
+        (loaded, seed)
+    };
+    print_warnings(&loaded.warnings);
+    if loaded.wrapped > 0 {
+        eprintln!(
+            "mwfoam: note: {}: {} bubble centres lay outside the box and were wrapped into it",
+            path.display(),
+            loaded.wrapped
+        );
+    }
+    Ok(Input {
+        foam: loaded.foam,
+        seed,
+    })
+}
+
+/// Solver parameters from the command line (library defaults for the rest).
+pub fn solver_params(s: &SolveArgs) -> SolverParams {
+    let mut p = SolverParams {
+        scheme: s.scheme,
+        max_iterations: s.max_iterations,
+        ..SolverParams::default()
+    };
+    p.tolerances.net_force = s.tolerance;
+    p
+}
+
+/// Set φ (affine rescaling at fixed radii), naming φ if the box becomes too small.
+pub fn set_phi(foam: &mut Foam, phi: f64) -> Result<(), CliError> {
+    foam.set_liquid_fraction(phi)
+        .map_err(|e| CliError::Input(format!("cannot set the liquid fraction to {phi}: {e}")))
+}
+
+/// What one relaxation produced.
+pub struct Step {
+    /// The φ asked for (the grid value).
+    pub phi: f64,
+    pub report: SolveReport,
+    pub energy: f64,
+    pub coord: Coordination,
+    pub n_bubbles: usize,
+    pub wall_s: f64,
+}
+
+impl Step {
+    /// Set φ, relax, measure.
+    pub fn run(foam: &mut Foam, phi: f64, params: &SolverParams) -> Result<Self, CliError> {
+        let t = Instant::now();
+        set_phi(foam, phi)?;
+        let report = solver::relax(foam, params);
+        let wall_s = t.elapsed().as_secs_f64();
+        Ok(Self {
+            phi,
+            energy: analysis::energy_per_bubble(foam),
+            coord: analysis::coordination(foam),
+            n_bubbles: foam.len(),
+            report,
+            wall_s,
+        })
+    }
+
+    /// The row of `sweep.csv` (order of [`SWEEP_COLUMNS`]).
+    pub fn csv_row(&self) -> Vec<String> {
+        let r = &self.report;
+        let c = &self.coord;
+        vec![
+            fmt_real(self.phi),
+            r.converged.to_string(),
+            r.iterations.to_string(),
+            fmt_real(r.max_net_force),
+            fmt_real(self.energy),
+            fmt_real(c.z),
+            fmt_real(c.z_nonrattler),
+            c.contacts.to_string(),
+            r.contacts_added.to_string(),
+            r.contacts_removed.to_string(),
+            format!("{:.4}", self.wall_s),
+            fmt_real(c.z_isostatic),
+            (self.n_bubbles - c.nonrattlers).to_string(),
+            stop_code(&r.stop).to_string(),
+            if r.converged {
+                String::new()
+            } else {
+                r.stop.to_string()
+            },
+        ]
+    }
+
+    /// One progress line: φ, status, iterations, ε.
+    pub fn progress_line(&self) -> String {
+        let r = &self.report;
+        let status = if r.converged {
+            "converged".to_string()
+        } else {
+            format!("NOT converged ({})", stop_code(&r.stop))
+        };
+        format!(
+            "φ = {:.4}  {status}  iterations {}  ε = {:.4e}  Z = {:.3}  max net force {:.2e}  {:.2} s",
+            self.phi, r.iterations, self.energy, self.coord.z, r.max_net_force, self.wall_s
+        )
+    }
+}
+
+/// The machine-readable stop code (as in the state file's `stop`).
+pub fn stop_code(s: &solver::StopReason) -> &'static str {
+    use solver::StopReason::*;
+    match s {
+        Converged => "converged",
+        IterationCap => "iteration_cap",
+        ValidityExceeded { .. } => "validity_exceeded",
+        NonFinite { .. } => "non_finite",
+        Diverged { .. } => "diverged",
+        ConditionsFailed { .. } => "conditions_failed",
+    }
+}
+
+/// The liquid fractions from `from` to `to` (either direction) in steps of `step`; `to` is
+/// included when it lies on the grid (within 1e-9 of a step). Values are rounded to 12
+/// decimals so that 0.18 − 60 × 0.001 prints as 0.12.
+pub fn phi_grid(from: f64, to: f64, step: f64) -> Result<Vec<f64>, CliError> {
+    if !(step.is_finite() && step > 0.0) {
+        return Err(CliError::Input(format!("--step {step} must be > 0")));
+    }
+    let span = (to - from).abs();
+    let count = (span / step + 1e-9).floor() + 1.0;
+    if count > 1e6 {
+        return Err(CliError::Input(format!(
+            "--from {from} --to {to} --step {step} makes {count} steps (at most 1e6)"
+        )));
+    }
+    let sign = if to < from { -1.0 } else { 1.0 };
+    Ok((0..count as usize)
+        .map(|k| ((from + sign * k as f64 * step) * 1e12).round() / 1e12)
+        .collect())
+}
+
+/// `state_<phi>.json` with φ to 4 decimals.
+pub fn state_name(phi: f64) -> String {
+    format!("state_{phi:.4}.json")
+}
+
+/// Where a sweep writes: the table, the per-step states (if wanted) and what they record.
+pub struct SweepOutput<'a> {
+    pub csv: PathBuf,
+    pub states_dir: Option<&'a Path>,
+    pub seed: Option<u64>,
+    pub command: String,
+}
+
+/// Relax `foam` at every φ of `phis` in turn: each step starts from the previous
+/// equilibrium. After every step the whole table is rewritten (atomically) to `out.csv`, the
+/// state is written to `states_dir/state_<phi>.json` when `out.states_dir` is given, and
+/// `on_step` is called.
+pub fn sweep(
+    foam: &mut Foam,
+    phis: &[f64],
+    params: &SolverParams,
+    out: &SweepOutput,
+    mut on_step: impl FnMut(&Step),
+) -> Result<Vec<Step>, CliError> {
+    let mut table = CsvTable::new(&SWEEP_COLUMNS);
+    let mut steps = Vec::with_capacity(phis.len());
+    for &phi in phis {
+        let step = Step::run(foam, phi, params)?;
+        table.push(&step.csv_row());
+        table.write(&out.csv)?;
+        if let Some(dir) = out.states_dir {
+            let rec = StateRecord::new(
+                foam,
+                Some(&step.report),
+                params,
+                out.seed,
+                Some(out.command.clone()),
+            );
+            io::write_state(&dir.join(state_name(phi)), &rec)?;
+        }
+        on_step(&step);
+        steps.push(step);
+    }
+    Ok(steps)
+}
+
+/// The settings of a sweep as JSON (for `sweep.json`).
+pub fn sweep_settings(
+    input: &str,
+    phis: &[f64],
+    params: &SolverParams,
+    seed: Option<u64>,
+    foam: &Foam,
+) -> serde_json::Value {
+    serde_json::json!({
+        "schema": "mwfoam-sweep/1",
+        "mwfoam_version": env!("CARGO_PKG_VERSION"),
+        "command": command_line(),
+        "input": input,
+        "seed": seed,
+        "n_bubbles": foam.len(),
+        "polydispersity_cv": foam.bubbles().polydispersity_cv(),
+        "polydispersity_paper": foam.bubbles().polydispersity_paper(),
+        "from": phis.first(),
+        "to": phis.last(),
+        "steps": phis.len(),
+        "phis": phis,
+        "scheme": params.scheme.name(),
+        "parameters": ParamsRecord::from(params),
+        "columns": SWEEP_COLUMNS,
+    })
+}
+
+/// Write a JSON value atomically, pretty-printed.
+pub fn write_json(path: &Path, v: &serde_json::Value) -> Result<(), CliError> {
+    let mut text = serde_json::to_string_pretty(v).expect("a JSON value serialises");
+    text.push('\n');
+    io::write_atomic(path, text.as_bytes())?;
+    Ok(())
+}
+
+pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
+    let pool = thread_pool(a.solve.threads)?;
+    let Input { mut foam, seed } = read_input(&a.input)?;
+    let params = solver_params(&a.solve);
+    let step = pool
+        .install(|| Step::run(&mut foam, a.phi, &params))
+        .map_err(|e| e.in_file(&a.input.input))?;
+    let rec = StateRecord::new(
+        &foam,
+        Some(&step.report),
+        &params,
+        seed,
+        Some(command_line()),
+    );
+    io::write_state(&a.output, &rec)?;
+    let r = &step.report;
+    let status = if r.converged {
+        "converged".to_string()
+    } else {
+        format!("NOT converged ({})", r.stop)
+    };
+    eprintln!(
+        "relax: {status}; {} iterations, max net force {:.3e} γ, ε = {:.6e}, Z = {:.4} (without \
+         rattlers {:.4}, isostatic {:.4}), {} contacts, φ = {} → {}",
+        r.iterations,
+        r.max_net_force,
+        step.energy,
+        step.coord.z,
+        step.coord.z_nonrattler,
+        step.coord.z_isostatic,
+        step.coord.contacts,
+        a.phi,
+        a.output.display()
+    );
+    Ok(())
+}
+
+pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
+    let pool = thread_pool(a.solve.threads)?;
+    let phis = phi_grid(a.from, a.to, a.step)?;
+    check_state_names(&phis, a.step)?;
+    let Input { mut foam, seed } = read_input(&a.input)?;
+    let params = solver_params(&a.solve);
+    ensure_dir(&a.output)?;
+    let mut settings = sweep_settings(
+        &a.input.input.display().to_string(),
+        &phis,
+        &params,
+        seed,
+        &foam,
+    );
+    let settings_path = a.output.join("sweep.json");
+    write_json(&settings_path, &settings)?;
+    eprintln!(
+        "sweep: {} bubbles, φ {} → {} in {} steps of {}, scheme {}, tolerance {:e} → {}",
+        foam.len(),
+        a.from,
+        a.to,
+        phis.len(),
+        a.step,
+        params.scheme,
+        params.tolerances.net_force,
+        a.output.display()
+    );
+    let out = SweepOutput {
+        csv: a.output.join("sweep.csv"),
+        states_dir: Some(&a.output),
+        seed,
+        command: command_line(),
+    };
+    let t = Instant::now();
+    let steps = pool
+        .install(|| {
+            sweep(&mut foam, &phis, &params, &out, |s| {
+                eprintln!("sweep: {}", s.progress_line())
+            })
+        })
+        .map_err(|e| e.in_file(&a.input.input))?;
+    let converged = steps.iter().filter(|s| s.report.converged).count();
+    settings["completed"] = true.into();
+    settings["converged_steps"] = converged.into();
+    settings["wall_s"] = t.elapsed().as_secs_f64().into();
+    write_json(&settings_path, &settings)?;
+    eprintln!(
+        "sweep: done, {converged} of {} steps converged in {:.1} s",
+        steps.len(),
+        t.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// Refuse grids whose state file names (φ with 4 decimals) would collide.
+pub fn check_state_names(phis: &[f64], step: f64) -> Result<(), CliError> {
+    let mut names: Vec<String> = phis.iter().map(|&p| state_name(p)).collect();
+    names.dedup();
+    if names.len() != phis.len() {
+        return Err(CliError::Input(format!(
+            "--step {step} is below 1e-4: state files are named by φ with 4 decimals and would \
+             overwrite each other"
+        )));
+    }
+    Ok(())
+}

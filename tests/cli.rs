@@ -1,0 +1,464 @@
+//! The `mwfoam` binary end to end: help texts, generate → relax → sweep, the demo on a small
+//! ensemble (same results on 1 and 2 threads), and bad input failing with one clear line.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_mwfoam");
+
+/// A scratch directory under the system temp dir, removed on drop.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(tag: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("mwfoam-cli-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        Self(dir)
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+
+    fn file(&self, name: &str, contents: &str) -> PathBuf {
+        let p = self.path(name);
+        std::fs::write(&p, contents).unwrap();
+        p
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn run(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().expect("run mwfoam")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Runs and expects success, returning stderr.
+fn ok(args: &[&str]) -> String {
+    let o = run(args);
+    assert!(o.status.success(), "mwfoam {args:?} failed: {}", stderr(&o));
+    stderr(&o)
+}
+
+/// Runs and expects failure with exactly one stderr line containing every part.
+fn fails(args: &[&str], parts: &[&str]) -> i32 {
+    let o = run(args);
+    let err = stderr(&o);
+    assert!(!o.status.success(), "mwfoam {args:?} succeeded: {err}");
+    assert_eq!(
+        err.lines().count(),
+        1,
+        "mwfoam {args:?}: not one line: {err:?}"
+    );
+    for p in parts {
+        assert!(
+            err.contains(p),
+            "mwfoam {args:?}: {err:?} does not name {p:?}"
+        );
+    }
+    o.status.code().unwrap()
+}
+
+fn generate(dir: &Scratch, n: usize, phi: f64, seed: u64) -> PathBuf {
+    let out = dir.path("start.xyz");
+    let (n, phi, seed) = (n.to_string(), phi.to_string(), seed.to_string());
+    let log = ok(&[
+        "generate",
+        "--n",
+        &n,
+        "--polydispersity",
+        "0.2",
+        "--phi",
+        &phi,
+        "--seed",
+        &seed,
+        "-o",
+        s(&out),
+    ]);
+    assert!(
+        log.contains(&format!("N = {n}")) && log.contains("CV"),
+        "{log}"
+    );
+    out
+}
+
+fn json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn help_of_every_subcommand_teaches_its_flags() {
+    let cases: [(&str, &[&str]); 5] = [
+        ("", &["generate", "relax", "sweep", "demo", "γ = 1", "R0"]),
+        (
+            "generate",
+            &[
+                "--n",
+                "--polydispersity",
+                "--phi",
+                "--seed",
+                "--aspect",
+                "--jammed",
+                "--output",
+                "coefficient of variation",
+                "Example",
+            ],
+        ),
+        (
+            "relax",
+            &[
+                "--phi",
+                "--scheme",
+                "--tolerance",
+                "--max-iterations",
+                "--box",
+                "--threads",
+                "--output",
+                "1 − Σ π R_i²",
+                "Example",
+            ],
+        ),
+        (
+            "sweep",
+            &[
+                "--from",
+                "--to",
+                "--step",
+                "--scheme",
+                "--tolerance",
+                "--output",
+                "sweep.csv",
+                "Example",
+            ],
+        ),
+        ("demo", &["--output", "0.843", "report.md", "Example"]),
+    ];
+    for (cmd, flags) in cases {
+        let args: Vec<&str> = [cmd, "--help"]
+            .into_iter()
+            .filter(|a| !a.is_empty())
+            .collect();
+        let o = run(&args);
+        assert!(o.status.success(), "{args:?}");
+        let help = String::from_utf8_lossy(&o.stdout);
+        for f in flags {
+            assert!(
+                help.contains(f),
+                "`mwfoam {cmd} --help` does not mention {f}"
+            );
+        }
+    }
+}
+
+#[test]
+fn generate_then_relax_writes_the_contract_keys() {
+    let dir = Scratch::new("relax");
+    let start = generate(&dir, 20, 0.2, 3);
+    let xyz = std::fs::read_to_string(&start).unwrap();
+    assert!(
+        xyz.starts_with("20\nLattice=\"") && xyz.contains(" seed=3 "),
+        "{xyz}"
+    );
+    let out = dir.path("relaxed.json");
+    let log = ok(&["relax", s(&start), "--phi", "0.13", "-o", s(&out)]);
+    assert_eq!(log.lines().count(), 1, "{log}");
+    assert!(
+        log.contains("iterations") && log.contains("ε =") && log.contains("Z ="),
+        "{log}"
+    );
+    let v = json(&out);
+    for key in [
+        "phi",
+        "energy_per_bubble",
+        "converged",
+        "iterations",
+        "max_net_force",
+        "z",
+        "z_nonrattler",
+        "contacts",
+    ] {
+        assert!(v.get(key).is_some(), "no key {key}");
+    }
+    assert!((v["phi"].as_f64().unwrap() - 0.13).abs() < 1e-12);
+    assert_eq!(v["converged"], Value::Bool(true), "{}", v["reason"]);
+    assert!(v["energy_per_bubble"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["seed"], 3);
+    assert!(v["command"].as_str().unwrap().starts_with("mwfoam relax "));
+    let contacts = v["contacts"].as_array().unwrap();
+    assert!(!contacts.is_empty());
+    for c in contacts {
+        let c = c.as_array().unwrap();
+        assert_eq!(c.len(), 3);
+        let (i, j) = (c[0].as_u64().unwrap(), c[1].as_u64().unwrap());
+        assert!(i < j && j < 20, "{c:?}");
+        assert!(c[2].as_f64().unwrap() >= 0.0);
+    }
+    // The state reads back: relaxing it again at the same φ converges at once.
+    let again = dir.path("again.json");
+    ok(&[
+        "relax",
+        s(&out),
+        "--phi",
+        "0.13",
+        "--scheme",
+        "fire",
+        "-o",
+        s(&again),
+    ]);
+    let w = json(&again);
+    assert_eq!(w["converged"], Value::Bool(true));
+    assert_eq!(w["seed"], 3);
+}
+
+#[test]
+fn plain_text_input_with_box_relaxes() {
+    let dir = Scratch::new("text");
+    // Four bubbles on a square lattice of spacing 2.5 in a 5 × 5 box (φ ≈ 0.497).
+    let txt = dir.file(
+        "foam.txt",
+        "# x y r\n1.25 1.25 0.9\n3.75\t1.25 0.9\n\n1.25 3.75 0.9  # comment\r\n3.75 3.75 0.9\n",
+    );
+    let out = dir.path("out.json");
+    ok(&[
+        "relax",
+        s(&txt),
+        "--box",
+        "10",
+        "10",
+        "--phi",
+        "0.4",
+        "-o",
+        s(&out),
+    ]);
+    let v = json(&out);
+    assert_eq!(v["n_bubbles"], 4);
+    assert!((v["phi"].as_f64().unwrap() - 0.4).abs() < 1e-12);
+}
+
+#[test]
+fn sweep_writes_one_row_per_step_and_the_states() {
+    let dir = Scratch::new("sweep");
+    let start = generate(&dir, 20, 0.2, 3);
+    let out = dir.path("sweep");
+    let log = ok(&[
+        "sweep",
+        s(&start),
+        "--from",
+        "0.14",
+        "--to",
+        "0.13",
+        "--step",
+        "0.005",
+        "-o",
+        s(&out),
+    ]);
+    let progress: Vec<&str> = log.lines().filter(|l| l.contains("φ = 0.1")).collect();
+    assert_eq!(progress.len(), 3, "{log}");
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    let header =
+        "phi,converged,iterations,max_net_force,energy_per_bubble,z,z_nonrattler,contacts,added,removed,wall_s";
+    assert!(lines[0].starts_with(header), "{}", lines[0]);
+    assert_eq!(lines.len(), 4, "{csv}");
+    let phis: Vec<&str> = lines[1..]
+        .iter()
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(phis, ["0.14", "0.135", "0.13"]);
+    let ncol = lines[0].split(',').count();
+    for l in &lines[1..] {
+        assert_eq!(l.split(',').count(), ncol, "{l}");
+        assert!(
+            l.split(',').nth(1) == Some("true"),
+            "step did not converge: {l}"
+        );
+    }
+    for name in [
+        "state_0.1400.json",
+        "state_0.1350.json",
+        "state_0.1300.json",
+    ] {
+        let v = json(&out.join(name));
+        assert_eq!(v["seed"], 3, "{name}");
+    }
+    let settings = json(&out.join("sweep.json"));
+    assert_eq!(settings["steps"], 3);
+    assert_eq!(settings["completed"], Value::Bool(true));
+    assert!(settings["command"].as_str().unwrap().contains("sweep"));
+    // The last state equals the state of the sweep's last row.
+    let last = json(&out.join("state_0.1300.json"));
+    let row: Vec<&str> = lines[3].split(',').collect();
+    assert_eq!(
+        last["energy_per_bubble"].as_f64().unwrap().to_string(),
+        row[4].parse::<f64>().unwrap().to_string()
+    );
+}
+
+#[test]
+fn bad_input_fails_with_one_line_naming_the_problem() {
+    let dir = Scratch::new("bad");
+    let out = dir.path("out.json");
+    let missing = dir.path("missing.xyz");
+    fails(
+        &["relax", s(&missing), "--phi", "0.13", "-o", s(&out)],
+        &["missing.xyz"],
+    );
+    let bad = dir.file(
+        "bad.xyz",
+        "2\nLattice=\"10 0 0 0 10 0 0 0 1\" Properties=species:S:1:pos:R:3:radius:R:1\nB 1 1 0 1\nB 4 abc 0 1\n",
+    );
+    fails(
+        &["relax", s(&bad), "--phi", "0.13", "-o", s(&out)],
+        &["bad.xyz", "line 4", "abc"],
+    );
+    let short = dir.file(
+        "short.xyz",
+        "3\nLattice=\"10 0 0 0 10 0 0 0 1\" Properties=species:S:1:pos:R:3:radius:R:1\nB 1 1 0 1\nB 4 4 0 1\n",
+    );
+    fails(
+        &["relax", s(&short), "--phi", "0.13", "-o", s(&out)],
+        &["short.xyz", "truncated"],
+    );
+    let txt = dir.file("foam.txt", "1 1 1\n4 4 1\n");
+    fails(
+        &["relax", s(&txt), "--phi", "0.13", "-o", s(&out)],
+        &["foam.txt", "box"],
+    );
+    let code = fails(
+        &[
+            "relax",
+            s(&txt),
+            "--box",
+            "10",
+            "10",
+            "--phi",
+            "1.5",
+            "-o",
+            s(&out),
+        ],
+        &["1.5", "--phi"],
+    );
+    assert_eq!(code, 2);
+    fails(
+        &[
+            "sweep",
+            s(&txt),
+            "--box",
+            "10",
+            "10",
+            "--from",
+            "0",
+            "-o",
+            s(&out),
+        ],
+        &["--from", "0"],
+    );
+    assert!(!out.exists());
+    // Not implemented yet: exit code 2.
+    let xyz = dir.path("j.xyz");
+    let code = fails(
+        &[
+            "generate",
+            "--n",
+            "10",
+            "--polydispersity",
+            "0.2",
+            "--seed",
+            "1",
+            "--jammed",
+            "-o",
+            s(&xyz),
+        ],
+        &["not implemented", "--jammed"],
+    );
+    assert_eq!(code, 2);
+}
+
+/// The demo's data files without the wall-time column.
+fn demo_data(dir: &Path, members: usize) -> String {
+    let mut all = String::new();
+    for k in 1..=members {
+        let csv = std::fs::read_to_string(dir.join(format!("member_{k}/sweep.csv"))).unwrap();
+        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let wall = header.iter().position(|h| *h == "wall_s").unwrap();
+        for line in csv.lines() {
+            let f: Vec<&str> = line
+                .split(',')
+                .enumerate()
+                .filter(|(i, _)| *i != wall)
+                .map(|(_, f)| f)
+                .collect();
+            all.push_str(&f.join(","));
+            all.push('\n');
+        }
+    }
+    all.push_str(&std::fs::read_to_string(dir.join("summary.csv")).unwrap());
+    all
+}
+
+#[test]
+fn small_demo_writes_its_report_identically_on_one_and_two_threads() {
+    let dir = Scratch::new("demo");
+    let one = dir.path("one");
+    let two = dir.path("two");
+    ok(&[
+        "demo",
+        "--members",
+        "2",
+        "--n",
+        "20",
+        "--threads",
+        "1",
+        "-o",
+        s(&one),
+    ]);
+    ok(&[
+        "demo",
+        "--members",
+        "2",
+        "--n",
+        "20",
+        "--threads",
+        "2",
+        "-o",
+        s(&two),
+    ]);
+    assert_eq!(demo_data(&one, 2), demo_data(&two, 2));
+    let summary = std::fs::read_to_string(one.join("summary.csv")).unwrap();
+    let rows: Vec<&str> = summary.lines().collect();
+    assert!(rows[0].starts_with("phi,mean_energy_per_bubble,mean_z_nonrattler,fraction_converged"));
+    assert_eq!(rows.len(), 1 + 31);
+    let report = std::fs::read_to_string(one.join("report.md")).unwrap();
+    assert!(
+        report.contains("0.843") && report.contains("member") && report.contains("Converged"),
+        "{report}"
+    );
+    for k in 1..=2 {
+        for f in [
+            "sweep.csv",
+            "compress.csv",
+            "sweep.json",
+            "start.xyz",
+            "final.json",
+        ] {
+            assert!(
+                one.join(format!("member_{k}/{f}")).exists(),
+                "member_{k}/{f}"
+            );
+        }
+    }
+}
