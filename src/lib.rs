@@ -20,6 +20,7 @@ pub mod grid;
 pub mod io;
 pub mod math;
 pub mod morse_witten;
+pub mod render;
 pub mod solver;
 pub mod space;
 pub mod two_bubble;
