@@ -265,6 +265,10 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         solver: ForceSolver::new(),
         settings: ForceSolveSettings::default(),
     };
+    // The force solve is exact to this KKT residual (length units) wherever the state is
+    // judged; while FIRE is far from equilibrium a looser, force-proportional one suffices.
+    let tight = 1e-3 * params.tolerances.deformation;
+    state.settings.tolerance = tight;
     let mut pos = foam.positions().to_vec();
     let mut outcome = SchemeOutcome {
         stop: StopReason::IterationCap,
@@ -308,9 +312,25 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
             .fold((0.0, 0usize), |(s, k), f| (s + f, k + 1));
         let mean_force = if count > 0 { sum / count as Real } else { 0.0 };
         if fmax <= params.tolerances.net_force_limit(mean_force) {
+            if state.settings.tolerance > tight {
+                // Judge the state only with exact forces: re-solve tightly, check again.
+                state.settings.tolerance = tight;
+                match state.evaluate(&pos, &cand) {
+                    Ok(next) => {
+                        cand = next;
+                        continue;
+                    }
+                    Err(failed) => {
+                        outcome.stop = stop_from_failure(&failed.0, failed.1);
+                        break;
+                    }
+                }
+            }
             outcome.stop = StopReason::Converged;
             break;
         }
+        // A force error δF ≈ 2 × residual per contact must stay far below the net force.
+        state.settings.tolerance = (1e-3 * fmax).clamp(tight, 1e-6);
         outcome.iterations += 1;
         // FIRE: mix the velocity towards the force while the power is positive.
         let power: Real = net.iter().zip(&velocity).map(|(f, v)| f.dot(*v)).sum();

@@ -25,8 +25,22 @@
 
 use crate::contacts::{ContactStore, Side};
 use crate::math::Real;
-use crate::morse_witten::{g_between, quadratic_coefficient};
+use crate::morse_witten::quadratic_coefficient;
 use std::f64::consts::PI;
+
+/// g(0) = −3/2 (eq. 3).
+const G_AT_ZERO: Real = -1.5;
+
+/// g(Δθ) of eq. (2) for Δθ = `difference` of two slot angles, with |sin Δθ| and cos Δθ taken
+/// from the two unit vectors (dot and cross products) rather than from `sin`/`cos` calls.
+#[inline]
+fn g_from_parts(difference: Real, u: crate::math::Vec2, v: crate::math::Vec2) -> Real {
+    let mut t = difference.abs();
+    if t > PI {
+        t = 2.0 * PI - t;
+    }
+    (PI - t) * u.perp_dot(v).abs() - 0.5 * u.dot(v) - 1.0
+}
 
 /// Why the force solve at fixed centres failed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,6 +69,8 @@ pub struct ForceSolver {
     /// Per-bubble blocks K_b[s,t] = −(R_b/2π) g(θ_s − θ_t), row-major, at `block_offset[b]`.
     block_offset: Vec<usize>,
     block: Vec<Real>,
+    /// Scratch: slot angles of one bubble.
+    angle: Vec<Real>,
     radius: Vec<Real>,
     q: Vec<Real>,
     b: Vec<Real>,
@@ -103,14 +119,27 @@ impl ForceSolver {
         self.block_offset.clear();
         self.block.clear();
         for bubble in 0..n {
-            self.block_offset.push(self.block.len());
+            let start = self.block.len();
+            self.block_offset.push(start);
             let slots = cs.slots_of(bubble);
+            let deg = slots.len();
             let scale = -radii[bubble] / (2.0 * PI);
-            for s in slots.clone() {
-                let us = cs.slot_direction(s);
-                for t in slots.clone() {
-                    let ut = cs.slot_direction(t);
-                    self.block.push(scale * g_between(us, ut));
+            // One atan2 per slot; the angle between two slots follows by subtraction and its
+            // sine and cosine from the dot and cross products of the unit vectors. The block
+            // is symmetric (g is even), so each pair is evaluated once.
+            self.angle.clear();
+            self.angle
+                .extend(slots.clone().map(|s| cs.slot_direction(s)).map(|u| u.y.atan2(u.x)));
+            self.block.resize(start + deg * deg, 0.0);
+            let blk = &mut self.block[start..];
+            for a in 0..deg {
+                blk[a * deg + a] = scale * G_AT_ZERO;
+                let ua = cs.slot_direction(slots.start + a);
+                for b in a + 1..deg {
+                    let ub = cs.slot_direction(slots.start + b);
+                    let v = scale * g_from_parts(self.angle[a] - self.angle[b], ua, ub);
+                    blk[a * deg + b] = v;
+                    blk[b * deg + a] = v;
                 }
             }
         }
@@ -184,8 +213,12 @@ impl ForceSolver {
         let mut stats = ForceSolveStats::default();
         let mut af = std::mem::take(&mut self.af);
         let mut suspect: Option<usize> = None;
+        let mut af_current = false;
         let result = loop {
-            self.apply_a(cs, &f, &mut af);
+            if !af_current {
+                self.apply_a(cs, &f, &mut af);
+            }
+            af_current = false;
             let mut kkt: Real = 0.0;
             let mut proj_norm: Real = 0.0;
             for c in 0..m {
@@ -257,6 +290,9 @@ impl ForceSolver {
                 });
             }
             f.copy_from_slice(&self.trial);
+            // The line search's last A·trial is A·F for the next iteration.
+            std::mem::swap(&mut af, &mut self.trial_af);
+            af_current = true;
             // Past the single-contact turning point on some contact: no solution (eq. 7).
             if let Some(c) = (0..m).find(|&c| 2.0 * self.q[c] * f[c] >= self.diag_a[c]) {
                 break Err(ForceSolveFailure::ValidityExceeded { contact: c });
@@ -303,7 +339,9 @@ impl ForceSolver {
         if r_norm0 == 0.0 {
             return Ok(());
         }
-        let target = (r_norm0 * 1e-10).max(1e-17);
+        // Inexact Newton: a relative CG accuracy of 1e-3 keeps the outer convergence fast,
+        // and nothing is gained below a tenth of the requested KKT tolerance.
+        let target = (r_norm0 * 1e-3).max(0.1 * settings.tolerance).max(1e-17);
         let mut hp = std::mem::take(&mut self.hp);
         let mut result = Ok(());
         for _ in 0..settings.max_cg {
