@@ -97,7 +97,8 @@ pub struct FireParams {
     pub f_dec: Real,
     /// Initial mixing α. Default 0.1.
     pub alpha_start: Real,
-    /// α decay. Default 0.99.
+    /// α decay. Default 0.9 (FIRE's usual 0.99 took 1.6× / 1.2× more steps on 100- / 300-
+    /// bubble foams compressed 0.25 → 0.14: `examples/fire_tuning.rs`).
     pub f_alpha: Real,
 }
 
@@ -110,7 +111,7 @@ impl Default for FireParams {
             f_inc: 1.1,
             f_dec: 0.5,
             alpha_start: 0.1,
-            f_alpha: 0.99,
+            f_alpha: 0.9,
         }
     }
 }

@@ -1,0 +1,45 @@
+//! FIRE parameters against the number of steps of the default solver.
+//!
+//! A foam of N bubbles (CV 0.2, seed 1) generated unjammed at φ = 0.25 is compressed to
+//! φ = 0.2, 0.17, 0.155, 0.145, 0.14, relaxed at each; prints FIRE steps and wall time per step.
+//! Parameters from the environment: DTMAX, NMIN, FALPHA (defaults: SolverParams::default()).
+//!
+//! `cargo run --release --example fire_tuning -- 300`
+//! `FALPHA=0.99 cargo run --release --example fire_tuning -- 300`
+
+use mwfoam::{generate, solver};
+
+fn main() {
+    let n: usize = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(100);
+    let mut params = solver::SolverParams::default();
+    let read = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
+    if let Some(v) = read("DTMAX") {
+        params.fire.dt_max = v;
+    }
+    if let Some(v) = read("NMIN") {
+        params.fire.n_min = v as usize;
+    }
+    if let Some(v) = read("FALPHA") {
+        params.fire.f_alpha = v;
+    }
+    let mut foam = generate::random_unjammed(n, 0.2, 0.25, 1).expect("unjammed start");
+    let (mut steps, mut wall) = (0, 0.0);
+    for phi in [0.2, 0.17, 0.155, 0.145, 0.14] {
+        foam.set_liquid_fraction(phi).expect("valid φ");
+        let t = std::time::Instant::now();
+        let r = solver::relax(&mut foam, &params);
+        let s = t.elapsed().as_secs_f64();
+        println!(
+            "φ = {phi}: {} after {} steps, {s:.3} s, {:.2} µs per bubble per step",
+            r.stop,
+            r.iterations,
+            s * 1e6 / (n as f64 * r.iterations.max(1) as f64)
+        );
+        steps += r.iterations;
+        wall += s;
+    }
+    println!("total: {steps} steps, {wall:.2} s");
+}
