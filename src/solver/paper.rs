@@ -1,12 +1,834 @@
-//! (stub: to be written) The paper's scheme.
-use super::{SchemeOutcome, SolverParams, StopReason};
-use crate::foam::Foam;
+//! The iterative scheme of section 4 of the paper, exactly as published: the reference that
+//! users compare the default scheme with, not a solver to rely on (physics notes,
+//! Reference 4).
+//!
+//! # One iteration
+//!
+//! This is the only place the step order is written down. It follows the flowchart of
+//! Figure 4 in the order of Reference 4 of the physics notes (B → overlaps → A → negative
+//! forces → C → check → D), with a = `params.paper.damping` (0.9) and
+//! b = `params.paper.step` (0.1 R0/γ):
+//!
+//! 1. **(B) deformation–displacement, eq. (15).** For every contact, with d_ij the centre
+//!    distance at the current centres: δ = (R_i − x_ij + R_j − x_ji) − d_ij,
+//!    x_ij += R_j/(R_i + R_j) δ, x_ji += R_i/(R_i + R_j) δ. Afterwards eq. (11) holds exactly.
+//! 2. **New contacts from overlaps, eq. (17).** For every candidate pair that is not a contact,
+//!    x_ij = R_j/(R_i + R_j) [ρ_i(θ_ij) + ρ_j(θ_ji) − d_ij] and x_ji the same with R_i/(R_i + R_j);
+//!    the profiles ρ of eqs. (1)–(2) use the current (averaged) forces. If x_ij > 0 the contact
+//!    is created with these deformations and zero force. Candidates come from a
+//!    [`NeighbourList`] whose margin 2 max_i B_i covers the largest possible bulge
+//!    B_i = R_i · 1.5 · Σ_k |F_ik| / 2π (|g| ≤ 3/2): a pair with d ≥ R_i + R_j + B_i + B_j
+//!    cannot overlap.
+//! 3. **(A) force–deformation, eq. (10), with damping eq. (14).** For each bubble i in turn,
+//!    with the quadratic term lagged at the previous forces F⁽ⁿ⁾:
+//!    Σ_t M[s,t] F_t = x_is + q_is (F_is⁽ⁿ⁾)², M[s,t] = −(R_i/2π) g(θ_s − θ_t), q_is from
+//!    [`quadratic_coefficient`]; then F_is = a F_t + (1 − a) F_is⁽ⁿ⁾. Each bubble yields its own
+//!    value of every one of its contact forces: F_ij from i's solve and F_ji from j's solve are
+//!    kept apart (per-contact, per-side scratch) until step 5.
+//! 4. **Negative forces (section 4.2).** Each bubble nominates the contact with the most
+//!    negative of *its own* forces from step 3, if any is negative; every nominated contact is
+//!    removed. When both ends nominate the same contact it is removed once and counts as one
+//!    removal (and each end has used its one elimination). A bubble can therefore lose more
+//!    than one contact in an iteration when its partners nominate contacts with it: "at most
+//!    one negative force is eliminated for each bubble" is read as one nomination per bubble.
+//! 5. **(C) action–reaction, eq. (12).** F_ij and F_ji are replaced by their average. The
+//!    largest |F_ij − F_ji| before averaging is kept (it is
+//!    [`SchemeOutcome::action_reaction_residual`] of the last iteration).
+//! 6. **Check, section 4.3.** The largest net force of eq. (13) below
+//!    `params.tolerances.net_force` stops the solve as [`StopReason::Converged`] (before any
+//!    move). [`super::relax`] then runs the full check of every condition and downgrades this to
+//!    [`StopReason::ConditionsFailed`] when eq. (10), eq. (11) or the overlap test fail: that is
+//!    what the paper's criterion misses.
+//! 7. **(D) equilibrium of forces, eq. (16).** c_i += b Σ_j F_ij (c_i − c_j)/|c_i − c_j|, the
+//!    net force just computed. Centres are not wrapped during the solve.
+//!
+//! # Choices where the paper is silent
+//!
+//! - **Start.** The foam's contacts with their forces and deformations x_ij, x_ji (made
+//!   i < j, sorted by (i, j, shift)); step 1 of the first iteration repairs stale deformations
+//!   (e.g. after [`Foam::set_liquid_fraction`]). A fresh foam has no contacts: they come from
+//!   step 2 of the first iteration.
+//! - **Iterations** counts iterations begun; the check of step 6 is inside the iteration, so
+//!   an unjammed foam without overlaps stops after 1.
+//! - **Contact changes** count every creation (step 2) and every removal (step 4).
+//! - **Cap.** The iteration that reaches `params.max_iterations` completes (step 7
+//!   included) and the solve stops with [`StopReason::IterationCap`].
+//! - **Non-finite values.** A per-bubble matrix with a pivot below 1e-13 of its largest entry
+//!   (two contacts in the same direction), a non-finite force, or two coinciding centres stop
+//!   the solve with [`StopReason::NonFinite`] naming the bubble(s). Non-finite values never
+//!   enter the state: forces from step 3 live in scratch until checked.
+//! - **Divergence** ([`StopReason::Diverged`]): Σ_k |F_ik| on some bubble exceeds
+//!   8π/3 ≈ 8.4 γ; the residual reported is that largest force sum. There the bulge bound
+//!   1.5 R Σ|F|/2π exceeds 2R and the forces lie far past the turning point f* ≈ 1 of eq. (7);
+//!   stopping there also keeps the margin of the neighbour search, and so the candidate list,
+//!   bounded while a lagged solve runs away (Reference 4: growth by ≈ 2× per iteration, so the
+//!   exact threshold moves the stop by a few iterations only). The net force is not used: it
+//!   stays zero by symmetry while the forces of an ordered foam run away, and it is bounded by
+//!   the force sum anyway. Sustained growth over a running minimum is not used either: the
+//!   flicker of a jammed foam would be mislabelled as divergence, where it is a failure to
+//!   settle ([`StopReason::IterationCap`]).
+//! - **What the foam receives.** On [`StopReason::Converged`] the state the check of step 6
+//!   passed (centres before any move, one averaged force per contact, x_ij and x_ji). On
+//!   [`StopReason::IterationCap`] the state after the complete last iteration, i.e. exactly
+//!   what the next iteration would start from: calling [`super::relax`] again continues the
+//!   same sequence of iterates. On [`StopReason::NonFinite`] and [`StopReason::Diverged`] the
+//!   step-6 state with the smallest largest net force met during this solve (finite by
+//!   construction), or nothing at all if the failure came before the first check. Contacts
+//!   with negative forces that step 4 did not remove stay in the network (the full check then
+//!   reports them).
+//!
+//! # Cost
+//!
+//! Linear in N per iteration: the neighbour list is O(N), each bubble's dense solve is
+//! O(deg³) on stack arrays (degree ≤ 16; a reused heap buffer above), and contacts are kept
+//! sorted by merging (in place, from the back) so that no search or hash is needed. Buffers are
+//! reused across iterations; the loop allocates only when a buffer grows.
 
-pub(crate) fn relax(_foam: &mut Foam, _params: &SolverParams) -> SchemeOutcome {
-    SchemeOutcome {
+use super::{SchemeOutcome, SolverParams, StopReason};
+use crate::contacts::ContactStore;
+use crate::foam::Foam;
+use crate::grid::NeighbourList;
+use crate::math::{IVec2, Real, Vec2};
+use crate::morse_witten::{g_between, overlap_eq17, quadratic_coefficient, G_ABS_MAX};
+use crate::space::PeriodicBox;
+use std::f64::consts::PI;
+
+/// Largest bubble degree solved on the stack.
+const STACK_DEGREE: usize = 16;
+
+/// A pivot below this fraction of the largest matrix entry counts as singular.
+const SINGULAR_PIVOT: Real = 1e-13;
+
+/// Largest Σ_k |F_ik| (γ) on a bubble before the solve is declared diverged: the bulge bound
+/// R · 1.5 · Σ|F| / 2π then exceeds 2R.
+const DIVERGENCE_FORCE_SUM: Real = 8.0 * PI / 3.0;
+
+type Key = (u32, u32, i32, i32);
+
+/// A contact found by eq. (17) in step 2, not yet merged into the network.
+#[derive(Debug, Clone, Copy)]
+struct NewContact {
+    i: u32,
+    j: u32,
+    shift: IVec2,
+    normal: Vec2,
+    distance: Real,
+    x_ij: Real,
+    x_ji: Real,
+}
+
+impl NewContact {
+    fn key(&self) -> Key {
+        (self.i, self.j, self.shift.x, self.shift.y)
+    }
+}
+
+/// The contact network of the scheme: structure of arrays sorted by (i, j, shift), i < j,
+/// with the per-side forces of step 3 and its own per-bubble (CSR) view, all reused.
+#[derive(Debug, Default)]
+struct Network {
+    i: Vec<u32>,
+    j: Vec<u32>,
+    shift: Vec<IVec2>,
+    /// Unit vector from c_i towards the image of c_j.
+    normal: Vec<Vec2>,
+    distance: Vec<Real>,
+    /// The single (averaged) force of step 5.
+    force: Vec<Real>,
+    x_ij: Vec<Real>,
+    x_ji: Vec<Real>,
+    /// F_ij from bubble i's solve (step 3).
+    f_i: Vec<Real>,
+    /// F_ji from bubble j's solve (step 3).
+    f_j: Vec<Real>,
+    /// Marked for removal in step 4.
+    remove: Vec<bool>,
+    // Per-bubble view: the slots of bubble b are offsets[b]..offsets[b + 1].
+    offsets: Vec<u32>,
+    slot_contact: Vec<u32>,
+    /// True if the slot is the i end of its contact.
+    slot_is_i: Vec<bool>,
+    fill: Vec<u32>,
+    indexed: bool,
+}
+
+/// Apply the same operation to every per-contact array of a [`Network`].
+macro_rules! each_field {
+    ($net:expr, $v:ident => $body:expr) => {{
+        {
+            let $v = &mut $net.i;
+            $body;
+        }
+        {
+            let $v = &mut $net.j;
+            $body;
+        }
+        {
+            let $v = &mut $net.shift;
+            $body;
+        }
+        {
+            let $v = &mut $net.normal;
+            $body;
+        }
+        {
+            let $v = &mut $net.distance;
+            $body;
+        }
+        {
+            let $v = &mut $net.force;
+            $body;
+        }
+        {
+            let $v = &mut $net.x_ij;
+            $body;
+        }
+        {
+            let $v = &mut $net.x_ji;
+            $body;
+        }
+        {
+            let $v = &mut $net.f_i;
+            $body;
+        }
+        {
+            let $v = &mut $net.f_j;
+            $body;
+        }
+    }};
+}
+
+impl Network {
+    /// The foam's contacts with i < j (image shift and deformations swapped where needed),
+    /// sorted by (i, j, shift).
+    fn from_store(cs: &ContactStore) -> Self {
+        let mut order: Vec<(Key, usize, bool)> = (0..cs.len())
+            .map(|c| {
+                let (i, j, s) = (cs.i[c], cs.j[c], cs.shift[c]);
+                if i < j {
+                    ((i, j, s.x, s.y), c, false)
+                } else {
+                    ((j, i, -s.x, -s.y), c, true)
+                }
+            })
+            .collect();
+        order.sort_by_key(|e| e.0);
+        let mut net = Network::default();
+        for ((i, j, sx, sy), c, swapped) in order {
+            net.i.push(i);
+            net.j.push(j);
+            net.shift.push(IVec2::new(sx, sy));
+            net.normal.push(Vec2::ZERO);
+            net.distance.push(0.0);
+            net.force.push(cs.force[c]);
+            let (a, b) = (cs.x_ij[c], cs.x_ji[c]);
+            net.x_ij.push(if swapped { b } else { a });
+            net.x_ji.push(if swapped { a } else { b });
+            net.f_i.push(0.0);
+            net.f_j.push(0.0);
+        }
+        net
+    }
+
+    fn len(&self) -> usize {
+        self.i.len()
+    }
+
+    fn key(&self, c: usize) -> Key {
+        (self.i[c], self.j[c], self.shift[c].x, self.shift[c].y)
+    }
+
+    /// Normals and distances at `pos`; the contact whose centres coincide on failure.
+    fn refresh_geometry(&mut self, bx: &PeriodicBox, pos: &[Vec2]) -> Result<(), usize> {
+        for c in 0..self.len() {
+            let d = bx.displacement(
+                pos[self.i[c] as usize],
+                pos[self.j[c] as usize],
+                self.shift[c],
+            );
+            let len = d.length();
+            if !(len > 0.0 && len.is_finite()) {
+                return Err(c);
+            }
+            self.distance[c] = len;
+            self.normal[c] = d / len;
+        }
+        Ok(())
+    }
+
+    /// Rebuild the per-bubble view (counting sort; slots in contact order).
+    fn index(&mut self, n: usize) {
+        self.offsets.clear();
+        self.offsets.resize(n + 1, 0);
+        for c in 0..self.len() {
+            self.offsets[self.i[c] as usize + 1] += 1;
+            self.offsets[self.j[c] as usize + 1] += 1;
+        }
+        for b in 0..n {
+            self.offsets[b + 1] += self.offsets[b];
+        }
+        let total = 2 * self.len();
+        self.slot_contact.clear();
+        self.slot_contact.resize(total, 0);
+        self.slot_is_i.clear();
+        self.slot_is_i.resize(total, false);
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.offsets[..n]);
+        for c in 0..self.len() {
+            for (b, is_i) in [(self.i[c], true), (self.j[c], false)] {
+                let s = self.fill[b as usize] as usize;
+                self.fill[b as usize] += 1;
+                self.slot_contact[s] = c as u32;
+                self.slot_is_i[s] = is_i;
+            }
+        }
+        self.indexed = true;
+    }
+
+    fn slots(&self, b: usize) -> std::ops::Range<usize> {
+        self.offsets[b] as usize..self.offsets[b + 1] as usize
+    }
+
+    /// Unit direction from the slot's bubble towards its partner.
+    fn slot_direction(&self, s: usize) -> Vec2 {
+        let c = self.slot_contact[s] as usize;
+        if self.slot_is_i[s] {
+            self.normal[c]
+        } else {
+            -self.normal[c]
+        }
+    }
+
+    fn slot_partner(&self, s: usize) -> usize {
+        let c = self.slot_contact[s] as usize;
+        if self.slot_is_i[s] {
+            self.j[c] as usize
+        } else {
+            self.i[c] as usize
+        }
+    }
+
+    /// ρ_b(u) of eqs. (1)–(2) with the current forces.
+    fn rho(&self, b: usize, radius: Real, u: Vec2) -> Real {
+        let sum: Real = self
+            .slots(b)
+            .map(|s| {
+                self.force[self.slot_contact[s] as usize] * g_between(u, self.slot_direction(s))
+            })
+            .sum();
+        radius + radius * sum / (2.0 * PI)
+    }
+
+    /// Merge the sorted `new` contacts (none of which is already a contact) into the sorted
+    /// network, in place from the back. Zero force.
+    fn merge(&mut self, new: &[NewContact]) {
+        if new.is_empty() {
+            return;
+        }
+        let old = self.len();
+        let total = old + new.len();
+        self.i.resize(total, 0);
+        self.j.resize(total, 0);
+        self.shift.resize(total, IVec2::ZERO);
+        self.normal.resize(total, Vec2::ZERO);
+        self.distance.resize(total, 0.0);
+        self.force.resize(total, 0.0);
+        self.x_ij.resize(total, 0.0);
+        self.x_ji.resize(total, 0.0);
+        self.f_i.resize(total, 0.0);
+        self.f_j.resize(total, 0.0);
+        let (mut a, mut b) = (old, new.len());
+        for w in (0..total).rev() {
+            if a > 0 && self.key(a - 1) > new[b - 1].key() {
+                a -= 1;
+                if a != w {
+                    each_field!(self, v => v[w] = v[a]);
+                }
+            } else {
+                b -= 1;
+                let nc = &new[b];
+                self.i[w] = nc.i;
+                self.j[w] = nc.j;
+                self.shift[w] = nc.shift;
+                self.normal[w] = nc.normal;
+                self.distance[w] = nc.distance;
+                self.force[w] = 0.0;
+                self.x_ij[w] = nc.x_ij;
+                self.x_ji[w] = nc.x_ji;
+                self.f_i[w] = 0.0;
+                self.f_j[w] = 0.0;
+            }
+            if b == 0 {
+                break; // the rest of the old contacts are already in place
+            }
+        }
+        self.indexed = false;
+    }
+
+    /// Drop the contacts marked in `remove`, preserving order; returns how many.
+    fn compact(&mut self) -> usize {
+        let m = self.len();
+        let mut w = 0;
+        for c in 0..m {
+            if !self.remove[c] {
+                if w != c {
+                    each_field!(self, v => v[w] = v[c]);
+                }
+                w += 1;
+            }
+        }
+        each_field!(self, v => v.truncate(w));
+        if w != m {
+            self.indexed = false;
+        }
+        m - w
+    }
+}
+
+/// A step-6 state: centres and the network with one force per contact.
+#[derive(Debug, Default)]
+struct Snapshot {
+    taken: bool,
+    pos: Vec<Vec2>,
+    i: Vec<u32>,
+    j: Vec<u32>,
+    shift: Vec<IVec2>,
+    force: Vec<Real>,
+    x_ij: Vec<Real>,
+    x_ji: Vec<Real>,
+}
+
+impl Snapshot {
+    fn take(&mut self, pos: &[Vec2], net: &Network) {
+        fn copy<T: Copy>(dst: &mut Vec<T>, src: &[T]) {
+            dst.clear();
+            dst.extend_from_slice(src);
+        }
+        copy(&mut self.pos, pos);
+        copy(&mut self.i, &net.i);
+        copy(&mut self.j, &net.j);
+        copy(&mut self.shift, &net.shift);
+        copy(&mut self.force, &net.force);
+        copy(&mut self.x_ij, &net.x_ij);
+        copy(&mut self.x_ji, &net.x_ji);
+        self.taken = true;
+    }
+
+    /// Positions and contacts into the foam (i < j, the grid's image shifts), geometry
+    /// refreshed and indexed.
+    fn write_back(&self, foam: &mut Foam) {
+        let mut cs = ContactStore::new();
+        for c in 0..self.i.len() {
+            cs.push(self.i[c], self.j[c], self.shift[c], self.force[c]);
+        }
+        cs.x_ij.copy_from_slice(&self.x_ij);
+        cs.x_ji.copy_from_slice(&self.x_ji);
+        foam.set_positions(&self.pos);
+        cs.refresh_geometry(foam.periodic_box(), &self.pos);
+        cs.index(foam.len());
+        foam.contacts = cs;
+    }
+}
+
+/// Solve `a x = rhs` in place (`a` row-major n × n, overwritten; `rhs` becomes x) by Gaussian
+/// elimination with partial pivoting. False if a pivot falls below [`SINGULAR_PIVOT`] times
+/// the largest entry or the solution is not finite.
+#[allow(clippy::needless_range_loop)]
+fn solve_dense(a: &mut [Real], rhs: &mut [Real], n: usize) -> bool {
+    let scale = a[..n * n].iter().fold(0.0, |m: Real, v| m.max(v.abs()));
+    if !(scale > 0.0 && scale.is_finite()) {
+        return false;
+    }
+    let tiny = SINGULAR_PIVOT * scale;
+    for k in 0..n {
+        let mut p = k;
+        let mut best = a[k * n + k].abs();
+        for r in k + 1..n {
+            let v = a[r * n + k].abs();
+            if v > best {
+                best = v;
+                p = r;
+            }
+        }
+        if best.is_nan() || best <= tiny {
+            return false;
+        }
+        if p != k {
+            for col in k..n {
+                a.swap(k * n + col, p * n + col);
+            }
+            rhs.swap(k, p);
+        }
+        let pivot = a[k * n + k];
+        for r in k + 1..n {
+            let f = a[r * n + k] / pivot;
+            if f != 0.0 {
+                for col in k + 1..n {
+                    a[r * n + col] -= f * a[k * n + col];
+                }
+                rhs[r] -= f * rhs[k];
+            }
+        }
+    }
+    for k in (0..n).rev() {
+        let mut s = rhs[k];
+        for col in k + 1..n {
+            s -= a[k * n + col] * rhs[col];
+        }
+        rhs[k] = s / a[k * n + k];
+    }
+    rhs[..n].iter().all(|v| v.is_finite())
+}
+
+/// Why step 3 failed on a bubble.
+enum SolveFailure {
+    Singular { bubble: usize, degree: usize },
+    NonFinite { bubble: usize, partner: usize },
+}
+
+/// Step 3 for every bubble: forces into `net.f_i` / `net.f_j`.
+fn force_step(
+    net: &mut Network,
+    radii: &[Real],
+    damping: Real,
+    heap_m: &mut Vec<Real>,
+    heap_b: &mut Vec<Real>,
+) -> Result<(), SolveFailure> {
+    let mut stack_m = [0.0; STACK_DEGREE * STACK_DEGREE];
+    let mut stack_b = [0.0; STACK_DEGREE];
+    for bubble in 0..radii.len() {
+        let slots = net.slots(bubble);
+        let deg = slots.len();
+        if deg == 0 {
+            continue;
+        }
+        let (m, rhs) = if deg <= STACK_DEGREE {
+            (&mut stack_m[..deg * deg], &mut stack_b[..deg])
+        } else {
+            heap_m.resize(deg * deg, 0.0);
+            heap_b.resize(deg, 0.0);
+            (&mut heap_m[..deg * deg], &mut heap_b[..deg])
+        };
+        let r = radii[bubble];
+        let scale = -r / (2.0 * PI);
+        for (row, s) in slots.clone().enumerate() {
+            let us = net.slot_direction(s);
+            m[row * deg + row] = scale * -1.5; // g(0) = −3/2
+            for (col, t) in slots.clone().enumerate().skip(row + 1) {
+                let v = scale * g_between(us, net.slot_direction(t));
+                m[row * deg + col] = v;
+                m[col * deg + row] = v;
+            }
+            let c = net.slot_contact[s] as usize;
+            let x = if net.slot_is_i[s] {
+                net.x_ij[c]
+            } else {
+                net.x_ji[c]
+            };
+            let f_old = net.force[c];
+            rhs[row] = x + quadratic_coefficient(r, radii[net.slot_partner(s)]) * f_old * f_old;
+        }
+        if !solve_dense(m, rhs, deg) {
+            return Err(if rhs[..deg].iter().all(|v| v.is_finite()) {
+                SolveFailure::Singular {
+                    bubble,
+                    degree: deg,
+                }
+            } else {
+                let row = rhs[..deg].iter().position(|v| !v.is_finite()).unwrap_or(0);
+                SolveFailure::NonFinite {
+                    bubble,
+                    partner: net.slot_partner(slots.start + row),
+                }
+            });
+        }
+        for (row, s) in slots.enumerate() {
+            let c = net.slot_contact[s] as usize;
+            let f = damping * rhs[row] + (1.0 - damping) * net.force[c];
+            if !f.is_finite() {
+                return Err(SolveFailure::NonFinite {
+                    bubble,
+                    partner: net.slot_partner(s),
+                });
+            }
+            if net.slot_is_i[s] {
+                net.f_i[c] = f;
+            } else {
+                net.f_j[c] = f;
+            }
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
+    let n = foam.len();
+    let bx = *foam.periodic_box();
+    let radii = foam.radii().to_vec();
+    let (damping, step) = (params.paper.damping, params.paper.step);
+    let mut outcome = SchemeOutcome {
         stop: StopReason::IterationCap,
         iterations: 0,
         contact_changes: 0,
         action_reaction_residual: 0.0,
+    };
+    if params.max_iterations == 0 {
+        return outcome;
+    }
+    let mut pos = foam.positions().to_vec();
+    let mut net = Network::from_store(&foam.contacts);
+    let mut list = NeighbourList::new(params.skin);
+    let mut bulge = vec![0.0; n];
+    let mut net_force = vec![Vec2::ZERO; n];
+    let mut force_sum = vec![0.0; n];
+    let mut new_contacts: Vec<NewContact> = Vec::new();
+    let (mut heap_m, mut heap_b) = (Vec::new(), Vec::new());
+    let mut best = Snapshot::default();
+    let mut best_net_force = Real::INFINITY;
+    let mut failed = false;
+
+    loop {
+        outcome.iterations += 1;
+
+        // 1. (B) eq. (15).
+        if let Err(c) = net.refresh_geometry(&bx, &pos) {
+            outcome.stop = StopReason::NonFinite {
+                what: format!(
+                    "centre distance of bubbles {} and {} (coinciding or non-finite centres)",
+                    net.i[c], net.j[c]
+                ),
+            };
+            failed = true;
+            break;
+        }
+        for c in 0..net.len() {
+            let (ri, rj) = (radii[net.i[c] as usize], radii[net.j[c] as usize]);
+            let delta = (ri - net.x_ij[c] + rj - net.x_ji[c]) - net.distance[c];
+            net.x_ij[c] += rj / (ri + rj) * delta;
+            net.x_ji[c] += ri / (ri + rj) * delta;
+        }
+
+        // 2. New contacts from eq. (17).
+        if !net.indexed {
+            net.index(n);
+        }
+        bulge.fill(0.0);
+        for c in 0..net.len() {
+            let f = net.force[c].abs();
+            bulge[net.i[c] as usize] += f;
+            bulge[net.j[c] as usize] += f;
+        }
+        for (b, r) in bulge.iter_mut().zip(&radii) {
+            *b *= r * G_ABS_MAX / (2.0 * PI);
+        }
+        let margin = 2.0 * bulge.iter().copied().fold(0.0, Real::max);
+        if !margin.is_finite() {
+            outcome.stop = StopReason::NonFinite {
+                what: "contact forces of the starting state".into(),
+            };
+            failed = true;
+            break;
+        }
+        list.update(&bx, &pos, &radii, margin);
+        new_contacts.clear();
+        let mut k = 0;
+        for p in list.pairs() {
+            let pk = (p.i, p.j, p.shift.x, p.shift.y);
+            while k < net.len() && net.key(k) < pk {
+                k += 1;
+            }
+            if k < net.len() && net.key(k) == pk {
+                continue;
+            }
+            let (i, j) = (p.i as usize, p.j as usize);
+            let d = bx.displacement(pos[i], pos[j], p.shift);
+            let reach = radii[i] + radii[j] + bulge[i] + bulge[j];
+            let d2 = d.length_squared();
+            if !(d2 < reach * reach && d2 > 0.0) {
+                continue;
+            }
+            let dist = d2.sqrt();
+            let u = d / dist;
+            let rho_i = net.rho(i, radii[i], u);
+            let rho_j = net.rho(j, radii[j], -u);
+            let x_ij = overlap_eq17(radii[i], radii[j], rho_i, rho_j, dist);
+            if x_ij > 0.0 {
+                new_contacts.push(NewContact {
+                    i: p.i,
+                    j: p.j,
+                    shift: p.shift,
+                    normal: u,
+                    distance: dist,
+                    x_ij,
+                    x_ji: overlap_eq17(radii[j], radii[i], rho_j, rho_i, dist),
+                });
+            }
+        }
+        net.merge(&new_contacts);
+        outcome.contact_changes += new_contacts.len();
+        if !net.indexed {
+            net.index(n);
+        }
+
+        // 3. (A) eq. (10) per bubble, lagged quadratic term, damping eq. (14).
+        if let Err(failure) = force_step(&mut net, &radii, damping, &mut heap_m, &mut heap_b) {
+            outcome.stop = StopReason::NonFinite {
+                what: match failure {
+                    SolveFailure::Singular { bubble, degree } => format!(
+                        "eq. (10) matrix of bubble {bubble} ({degree} contacts) is singular"
+                    ),
+                    SolveFailure::NonFinite { bubble, partner } => format!(
+                        "force of bubble {bubble} at its contact with bubble {partner} (eq. 10)"
+                    ),
+                },
+            };
+            failed = true;
+            break;
+        }
+
+        // 4. Negative forces: each bubble nominates its most negative own force.
+        net.remove.clear();
+        net.remove.resize(net.len(), false);
+        for bubble in 0..n {
+            let mut worst: Option<(usize, Real)> = None;
+            for s in net.slots(bubble) {
+                let c = net.slot_contact[s] as usize;
+                let f = if net.slot_is_i[s] {
+                    net.f_i[c]
+                } else {
+                    net.f_j[c]
+                };
+                if f < 0.0 && worst.is_none_or(|(_, w)| f < w) {
+                    worst = Some((c, f));
+                }
+            }
+            if let Some((c, _)) = worst {
+                net.remove[c] = true;
+            }
+        }
+        outcome.contact_changes += net.compact();
+
+        // 5. (C) eq. (12).
+        let mut residual: Real = 0.0;
+        for c in 0..net.len() {
+            residual = residual.max((net.f_i[c] - net.f_j[c]).abs());
+            net.force[c] = 0.5 * (net.f_i[c] + net.f_j[c]);
+        }
+        outcome.action_reaction_residual = residual;
+
+        // 6. Check: largest net force, eq. (13).
+        net_force.fill(Vec2::ZERO);
+        force_sum.fill(0.0);
+        for c in 0..net.len() {
+            let (i, j) = (net.i[c] as usize, net.j[c] as usize);
+            let f = net.force[c] * net.normal[c];
+            net_force[i] -= f;
+            net_force[j] += f;
+            force_sum[i] += net.force[c].abs();
+            force_sum[j] += net.force[c].abs();
+        }
+        let fmax = net_force.iter().map(|f| f.length()).fold(0.0, Real::max);
+        if !fmax.is_finite() {
+            outcome.stop = StopReason::NonFinite {
+                what: "net force (eq. 13)".into(),
+            };
+            failed = true;
+            break;
+        }
+        let sum_max = force_sum.iter().copied().fold(0.0, Real::max);
+        if sum_max > DIVERGENCE_FORCE_SUM {
+            outcome.stop = StopReason::Diverged { residual: sum_max };
+            failed = true;
+            break;
+        }
+        if fmax < best_net_force {
+            best_net_force = fmax;
+            best.take(&pos, &net);
+        }
+        if fmax < params.tolerances.net_force {
+            outcome.stop = StopReason::Converged;
+            break;
+        }
+
+        // 7. (D) eq. (16).
+        for (p, f) in pos.iter_mut().zip(&net_force) {
+            *p += step * *f;
+        }
+        if outcome.iterations >= params.max_iterations {
+            outcome.stop = StopReason::IterationCap;
+            break;
+        }
+    }
+
+    if failed {
+        if best.taken {
+            best.write_back(foam);
+        }
+    } else {
+        best.take(&pos, &net);
+        best.write_back(foam);
+    }
+    outcome
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dense_solve_with_pivoting() {
+        // Needs a row swap: zero in the first pivot position.
+        let mut a = [0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 2.0, 0.0, 1.0];
+        let x = [1.0, -2.0, 3.0];
+        let mut b = [0.0; 3];
+        for r in 0..3 {
+            b[r] = (0..3).map(|c| a[r * 3 + c] * x[c]).sum();
+        }
+        assert!(solve_dense(&mut a, &mut b, 3));
+        for k in 0..3 {
+            assert!((b[k] - x[k]).abs() < 1e-14);
+        }
+        let mut singular = [1.0, 2.0, 2.0, 4.0];
+        let mut b = [1.0, 2.0];
+        assert!(!solve_dense(&mut singular, &mut b, 2));
+    }
+
+    #[test]
+    fn merge_and_compact_keep_the_order() {
+        let mut net = Network::default();
+        for (i, j) in [(0, 1), (0, 3), (2, 3)] {
+            net.i.push(i);
+            net.j.push(j);
+            net.shift.push(IVec2::ZERO);
+            net.normal.push(Vec2::X);
+            net.distance.push(1.0);
+            net.force.push(0.5);
+            net.x_ij.push(0.1);
+            net.x_ji.push(0.2);
+            net.f_i.push(0.0);
+            net.f_j.push(0.0);
+        }
+        let nc = |i, j| NewContact {
+            i,
+            j,
+            shift: IVec2::ZERO,
+            normal: Vec2::Y,
+            distance: 2.0,
+            x_ij: 0.3,
+            x_ji: 0.4,
+        };
+        net.merge(&[nc(0, 2), nc(3, 4)]);
+        let keys: Vec<(u32, u32)> = (0..net.len()).map(|c| (net.i[c], net.j[c])).collect();
+        assert_eq!(keys, vec![(0, 1), (0, 2), (0, 3), (2, 3), (3, 4)]);
+        assert_eq!(net.force, vec![0.5, 0.0, 0.5, 0.5, 0.0]);
+        assert_eq!(net.x_ji, vec![0.2, 0.4, 0.2, 0.2, 0.4]);
+        net.index(5);
+        assert_eq!(net.slots(0).len(), 3);
+        assert_eq!(net.slots(3).len(), 3);
+        net.remove = vec![false, true, false, false, true];
+        assert_eq!(net.compact(), 2);
+        let keys: Vec<(u32, u32)> = (0..net.len()).map(|c| (net.i[c], net.j[c])).collect();
+        assert_eq!(keys, vec![(0, 1), (0, 3), (2, 3)]);
+        assert!(!net.indexed);
     }
 }
