@@ -18,6 +18,7 @@ pub mod foam;
 pub mod generate;
 pub mod grid;
 pub mod io;
+pub mod jamming;
 pub mod math;
 pub mod morse_witten;
 pub mod render;
