@@ -98,7 +98,7 @@ pub fn linear_fit(points: &[(Real, Real)]) -> Option<LinearFit> {
     let my = p.iter().map(|q| q.1).sum::<Real>() / n;
     let sxx: Real = p.iter().map(|q| (q.0 - mx).powi(2)).sum();
     let sxy: Real = p.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
-    if !(sxx > 0.0) {
+    if sxx.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return None;
     }
     let slope = sxy / sxx;

@@ -102,8 +102,24 @@ fn json(path: &Path) -> Value {
 
 #[test]
 fn help_of_every_subcommand_teaches_its_flags() {
-    let cases: [(&str, &[&str]); 5] = [
-        ("", &["generate", "relax", "sweep", "demo", "γ = 1", "R0"]),
+    let cases: [(&str, &[&str]); 11] = [
+        (
+            "",
+            &[
+                "generate",
+                "relax",
+                "sweep",
+                "ensemble",
+                "merge",
+                "analyse",
+                "render",
+                "hexagonal",
+                "two-bubble",
+                "demo",
+                "γ = 1",
+                "R0",
+            ],
+        ),
         (
             "generate",
             &[
@@ -146,6 +162,45 @@ fn help_of_every_subcommand_teaches_its_flags() {
             ],
         ),
         ("demo", &["--output", "0.843", "report.md", "Example"]),
+        (
+            "ensemble",
+            &[
+                "--members",
+                "--n",
+                "--polydispersity",
+                "--seed",
+                "--from",
+                "--to",
+                "--step",
+                "--threads",
+                "--shard",
+                "--output",
+                "SplitMix64",
+                "Resumable",
+                "wall_s",
+                "Example",
+            ],
+        ),
+        (
+            "merge",
+            &["--output", "duplicate", "gaps", "members.csv", "Example"],
+        ),
+        (
+            "analyse",
+            &[
+                "--output",
+                "--bin-width",
+                "--partial",
+                "eps_vs_dphi.svg",
+                "dz_vs_dphi.svg",
+                "force_distribution.svg",
+                "foam.svg",
+                "Example",
+            ],
+        ),
+        ("render", &["--output", "PICTURE.csv", "ρ(θ)", "Example"]),
+        ("hexagonal", &["--output", "Princen", "eq. (20)", "Example"]),
+        ("two-bubble", &["--output", "eq. (9)", "Example"]),
     ];
     for (cmd, flags) in cases {
         let args: Vec<&str> = [cmd, "--help"]
@@ -388,10 +443,11 @@ fn bad_input_fails_with_one_line_naming_the_problem() {
     assert_eq!(code, 2);
 }
 
-/// The demo's data files without the wall-time column.
+/// The demo's deterministic data: member tables without the wall-time column, and the
+/// analysis.
 fn demo_data(dir: &Path, members: usize) -> String {
     let mut all = String::new();
-    for k in 1..=members {
+    for k in 0..members {
         let csv = std::fs::read_to_string(dir.join(format!("member_{k}/sweep.csv"))).unwrap();
         let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
         let wall = header.iter().position(|h| *h == "wall_s").unwrap();
@@ -406,7 +462,17 @@ fn demo_data(dir: &Path, members: usize) -> String {
             all.push('\n');
         }
     }
-    all.push_str(&std::fs::read_to_string(dir.join("summary.csv")).unwrap());
+    for f in [
+        "analysis.json",
+        "per_member.csv",
+        "eps_binned.csv",
+        "dz_binned.csv",
+        "fraction_converged.csv",
+        "force_distribution.csv",
+        "foam.csv",
+    ] {
+        all.push_str(&std::fs::read_to_string(dir.join(f)).unwrap());
+    }
     all
 }
 
@@ -415,44 +481,51 @@ fn small_demo_writes_its_report_identically_on_one_and_two_threads() {
     let dir = Scratch::new("demo");
     let one = dir.path("one");
     let two = dir.path("two");
-    ok(&[
-        "demo",
-        "--members",
-        "2",
-        "--n",
-        "20",
-        "--threads",
-        "1",
-        "-o",
-        s(&one),
-    ]);
-    ok(&[
-        "demo",
-        "--members",
-        "2",
-        "--n",
-        "20",
-        "--threads",
-        "2",
-        "-o",
-        s(&two),
-    ]);
+    let small = ["demo", "--members", "2", "--n", "20", "--step", "0.002"];
+    let mut args = small.to_vec();
+    args.extend(["--threads", "1", "-o", s(&one)]);
+    ok(&args);
+    let mut args = small.to_vec();
+    args.extend(["--threads", "2", "-o", s(&two)]);
+    ok(&args);
     assert_eq!(demo_data(&one, 2), demo_data(&two, 2));
-    let summary = std::fs::read_to_string(one.join("summary.csv")).unwrap();
-    let rows: Vec<&str> = summary.lines().collect();
-    assert!(rows[0].starts_with("phi,mean_energy_per_bubble,mean_z_nonrattler,fraction_converged"));
+    let conv = std::fs::read_to_string(one.join("fraction_converged.csv")).unwrap();
+    let rows: Vec<&str> = conv.lines().collect();
+    assert_eq!(rows[0], "phi,members,converged,fraction");
     assert_eq!(rows.len(), 1 + 31);
     let report = std::fs::read_to_string(one.join("report.md")).unwrap();
-    assert!(
-        report.contains("0.843") && report.contains("member") && report.contains("Converged"),
-        "{report}"
-    );
-    for k in 1..=2 {
+    for part in [
+        "0.843",
+        "2.2",
+        "0.52",
+        "noisy",
+        "member",
+        "converged",
+        "Wall time",
+    ] {
+        assert!(report.contains(part), "report lacks {part:?}: {report}");
+    }
+    for f in [
+        "eps_vs_dphi.svg",
+        "eps_vs_dphi.csv",
+        "dz_vs_dphi.svg",
+        "dz_vs_dphi.csv",
+        "force_distribution.svg",
+        "force_distribution.csv",
+        "foam.svg",
+        "foam.csv",
+        "demo.json",
+        "ensemble.json",
+    ] {
+        assert!(one.join(f).exists(), "{f}");
+    }
+    for k in 0..2 {
         for f in [
             "sweep.csv",
             "compress.csv",
-            "sweep.json",
+            "member.json",
             "start.xyz",
+            "state_0.1300.json",
             "final.json",
         ] {
             assert!(

@@ -20,7 +20,14 @@ Typical session:
   mwfoam generate --n 100 --polydispersity 0.2 --phi 0.18 --seed 1 -o start.xyz
   mwfoam relax start.xyz --phi 0.14 -o relaxed.json
   mwfoam sweep start.xyz --from 0.18 --to 0.12 --step 0.001 -o sweep_out
+  mwfoam render sweep_out/state_0.1300.json -o foam.svg
+  mwfoam ensemble --members 64 --n 100 --polydispersity 0.21 --seed 1 -o ens
+  mwfoam analyse ens -o ens_analysis
+  mwfoam hexagonal -o hex;  mwfoam two-bubble -o two
   mwfoam demo -o results
+
+On a cluster: run `mwfoam ensemble ... --shard I/N -o part_I` as array job I of N, then
+`mwfoam merge part_* -o all`.
 
 Logs and progress go to stderr, data to files. On an error the exit code is non-zero
 (1: bad input or failed run; 2: bad command line or not implemented yet) and stderr carries
@@ -44,6 +51,12 @@ pub enum Command {
     Generate(GenerateArgs),
     Relax(RelaxArgs),
     Sweep(SweepArgs),
+    Ensemble(EnsembleArgs),
+    Merge(MergeArgs),
+    Analyse(AnalyseArgs),
+    Render(RenderArgs),
+    Hexagonal(HexagonalArgs),
+    TwoBubble(TwoBubbleArgs),
     Demo(DemoArgs),
 }
 
@@ -256,30 +269,417 @@ pub struct SweepArgs {
     pub output: PathBuf,
 }
 
+/// `I/N`: shard I of N (0 ≤ I < N).
+fn shard(s: &str) -> Result<Shard, String> {
+    let (i, n) = s
+        .trim()
+        .split_once('/')
+        .ok_or_else(|| format!("{s:?} is not of the form I/N (e.g. 0/4)"))?;
+    let i: usize = i
+        .trim()
+        .parse()
+        .map_err(|_| format!("shard index {i:?} in {s:?} is not a whole number"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("shard count {n:?} in {s:?} is not a whole number"))?;
+    if n == 0 || i >= n {
+        return Err(format!(
+            "shard {i}/{n}: need 0 ≤ I < N (shards are numbered from 0)"
+        ));
+    }
+    Ok(Shard { index: i, count: n })
+}
+
+/// A shard of an ensemble: the members k with k % count == index.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    pub fn contains(&self, k: usize) -> bool {
+        k % self.count == self.index
+    }
+}
+
+/// A non-negative finite number.
+fn non_negative(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number"))?;
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{v} must be a finite number ≥ 0"))
+    }
+}
+
+/// A fraction in [0, 1].
+fn fraction(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number"))?;
+    if (0.0..=1.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} must lie in [0, 1]"))
+    }
+}
+
+/// How an ensemble is analysed (shared by `analyse`, `merge`, `ensemble` and `demo`).
+#[derive(Debug, Clone, Args)]
+pub struct AnalysisArgs {
+    /// Bin width in Δφ = φc − φ for averaging the shifted curves (the paper's 0.001).
+    #[arg(long, default_value_t = 0.001, value_parser = positive, value_name = "W")]
+    pub bin_width: f64,
+    /// Smallest mean Δφ of a bin in the power-law fits (default: one bin width, leaving out
+    /// the bin [0, w) that the error of each member's φc dominates).
+    #[arg(long, value_parser = non_negative, value_name = "DPHI")]
+    pub fit_min: Option<f64>,
+    /// Largest mean Δφ of a bin in the power-law fits (default: no limit).
+    #[arg(long, value_parser = positive, value_name = "DPHI")]
+    pub fit_max: Option<f64>,
+    /// Leave bins with fewer points than this fraction of the fullest bin out of the fits
+    /// (at the largest Δφ only the members with the highest φc contribute).
+    #[arg(long, default_value_t = 0.5, value_parser = fraction, value_name = "F")]
+    pub min_bin_fraction: f64,
+    /// Bins of the contact-force histogram.
+    #[arg(long, default_value_t = 30, value_name = "B")]
+    pub force_bins: usize,
+}
+
+impl Default for AnalysisArgs {
+    fn default() -> Self {
+        Self {
+            bin_width: 0.001,
+            fit_min: None,
+            fit_max: None,
+            min_bin_fraction: 0.5,
+            force_bins: 30,
+        }
+    }
+}
+
+const ANALYSIS_FILES: &str = "\
+  analysis.md            the numbers next to the paper's, in words
+  analysis.json          the same, machine-readable (φc statistics, fitted exponents with
+                         standard errors, fit ranges, paper values)
+  per_member.csv         member, seed, φc (liquid fraction), packing 1 − φc, fit points, ...
+  shifted.csv            every converged state of every member with a φc: member, φ,
+                         Δφ = φc − φ, ε, Z − Z_c (Z over non-rattlers, Z_c = 4(1 − 1/N'))
+  eps_binned.csv         ε averaged in bins of Δφ (lo, hi, mean Δφ, mean, std, sem, count,
+                         in_fit); dz_binned.csv the same for Z − Z_c
+  fraction_converged.csv per φ: members, converged, fraction
+  eps_vs_dphi.svg        Figure 6b: ⟨ε⟩ vs Δφ, log–log, with the fitted power law
+  dz_vs_dphi.svg         Figure 7: ⟨Z − Z_c⟩ vs Δφ, log–log, with the fitted power law
+  converged_vs_phi.svg   fraction of members converged at each φ
+  force_distribution.svg Figure 8 (right): density of f/⟨f⟩ over the final states (each
+                         state's forces divided by its own mean force)
+  foam.svg               Figure 8 (left): the lowest-numbered member at the snapshot φ
+                         (0.13 by default; its final state if there is none)
+  every picture has its plotted data as CSV beside it (same name, .csv); foam.csv lists the
+  bubbles and foam_contacts.csv the force network";
+
 #[derive(Debug, Args)]
 #[command(
-    about = "Run the built-in demo: a small ensemble swept through jamming, with a report",
+    about = "Sweep an ensemble of random foams through jamming, in parallel (resumable, shardable)",
     long_about = format!("\
-The README's main job, with built-in defaults and no input files: generate 4 foams of 100
-bubbles (polydispersity CV 0.2, seeds 1..4) unjammed at φ = 0.25, relax them down through
-φ = 0.19 in steps of 0.01, then sweep φ = 0.18 → 0.12 in steps of 0.002. Members run in
-parallel (rayon); each is independent and deterministic, so results do not depend on the
-thread count.
+Generate M random foams of N bubbles and sweep each through jamming: member k gets its own
+seed, generated unjammed at φ = --generate-at (0.25), relaxed down in steps of
+--compress-step (0.01) to just above --from, then swept --from → --to by --step (default the
+paper's: 0.18 → 0.12 by 0.001), each step from the previous equilibrium. Defaults are the
+paper's ensemble: 1000 foams × 100 bubbles, polydispersity (CV of R) 0.21.
 
-For every member it estimates the jamming point φc by the paper's fit: a straight line through
-sqrt(ε) of the eight converged points nearest jamming with ε above 1e-4, extrapolated to ε = 0.
-It is reported as liquid fraction φc and as packing fraction 1 − φc, next to the paper's
-0.843 ± 0.003.
+Seeds: member k (k = 0 … M−1) uses seed_k = the (k+1)-th output of SplitMix64 seeded with
+the master seed S, i.e. seed_k = mix(S + (k+1) · 0x9E3779B97F4A7C15) with SplitMix64's
+finaliser mix(z) = z ⊕ (z ≫ 31) after z ← (z ⊕ (z ≫ 30)) · 0xBF58476D1CE4E5B9,
+z ← (z ⊕ (z ≫ 27)) · 0x94D049BB133111EB. A member's result depends only on S, k and the
+settings: never on --threads or --shard.
+
+Members run in parallel on --threads workers (default: all cores), one member per worker.
+Progress: a bar on a terminal, otherwise a line every few members (at most ~20 lines, or
+one a minute).
+
+--shard I/N runs only the members k with k % N == I (for cluster array jobs, each into its
+own DIR); join the parts with `mwfoam merge`.
+
+Resumable: a member's files are written when it is finished, sweep.csv last (atomically),
+so a member whose sweep.csv lists every step is complete and is skipped when the command is
+run again with the same settings; an interrupted member is redone from scratch. The results
+are byte-identical to an uninterrupted run, except the wall_s column of sweep.csv (the only
+non-deterministic field; merged tables leave it out and keep it in wall_times.csv). Running
+again into DIR with different settings is refused.
 
 Writes into DIR:
-  member_<k>/sweep.csv     the sweep table of member k (columns as `mwfoam sweep`)
-  member_<k>/compress.csv  the steps 0.25 → 0.19 before the sweep
-  member_<k>/sweep.json    settings, seed and command
-  member_<k>/start.xyz     the generated configuration; member_<k>/final.json the last state
-  summary.csv              per φ: mean ε, mean Z without rattlers, fraction converged
-  demo.json                the settings, seeds and command line
-  report.md                a short report with the numbers
-Takes well under a minute in a release build on 2 cores.
+  ensemble.json            settings, seed rule, shard, version, command, threads, timing
+  member_<k>/sweep.csv     the sweep table (columns as `mwfoam sweep`)
+  member_<k>/compress.csv  the steps from --generate-at down to the sweep
+  member_<k>/member.json   member, seed, polydispersity (CV and the paper's formula), box
+  member_<k>/start.xyz     the generated configuration
+  member_<k>/state_<φ>.json the state at the --snapshot φ (if on the grid)
+  member_<k>/final.json    the state at the last φ
+With --analyse, also the analysis of `mwfoam analyse` (all members must be present).
+
+{UNITS}
+
+Examples:
+  mwfoam ensemble --members 64 --n 100 --polydispersity 0.21 --seed 1 --threads 2 -o ens
+  mwfoam ensemble --seed 1 --shard 3/10 -o part_3      (array job 3 of 10, paper defaults)")
+)]
+pub struct EnsembleArgs {
+    /// Number of members M (foams).
+    #[arg(long, default_value_t = 1000, value_name = "M")]
+    pub members: usize,
+    /// Bubbles per foam N.
+    #[arg(long, default_value_t = 100, value_name = "N")]
+    pub n: usize,
+    /// Polydispersity P = std(R)/⟨R⟩ (coefficient of variation).
+    #[arg(long, default_value_t = 0.21, value_name = "P", value_parser = polydispersity)]
+    pub polydispersity: f64,
+    /// Master seed S (member seeds derive from it; see above).
+    #[arg(long, default_value_t = 1, value_name = "S")]
+    pub seed: u64,
+    /// First liquid fraction of the sweep.
+    #[arg(long, value_name = "A", default_value_t = 0.18, value_parser = liquid_fraction)]
+    pub from: f64,
+    /// Last liquid fraction of the sweep (included when on the grid).
+    #[arg(long, value_name = "B", default_value_t = 0.12, value_parser = liquid_fraction)]
+    pub to: f64,
+    /// Step |Δφ| of the sweep (≥ 1e-4).
+    #[arg(long, value_name = "S", default_value_t = 0.001, value_parser = positive)]
+    pub step: f64,
+    /// Liquid fraction at which members are generated (unjammed, overlap-free).
+    #[arg(long, value_name = "PHI", default_value_t = 0.25, value_parser = liquid_fraction)]
+    pub generate_at: f64,
+    /// Step of the relaxation from --generate-at down to the sweep's start.
+    #[arg(long, value_name = "S", default_value_t = 0.01, value_parser = positive)]
+    pub compress_step: f64,
+    /// Keep the state at this φ of every member (Figure 8 is at 0.13), besides the final one.
+    #[arg(long, value_name = "PHI", default_value_t = 0.13, value_parser = liquid_fraction)]
+    pub snapshot: f64,
+    /// Run only the members k with k % N == I.
+    #[arg(long, value_name = "I/N", value_parser = shard)]
+    pub shard: Option<Shard>,
+    /// Analyse the ensemble when it is complete (as `mwfoam analyse DIR -o DIR`).
+    #[arg(long)]
+    pub analyse: bool,
+    #[command(flatten)]
+    pub solve: SolveArgs,
+    #[command(flatten)]
+    pub analysis: AnalysisArgs,
+    /// Output directory.
+    #[arg(short = 'o', long = "output", value_name = "DIR")]
+    pub output: PathBuf,
+}
+
+#[derive(Debug, Args)]
+#[command(
+    about = "Join the shards of an ensemble and analyse it",
+    long_about = format!("\
+Join ensemble directories (the shards of `mwfoam ensemble --shard I/N`, or merged
+directories) into one. Refuses, with one line naming the problem: directories made with
+different settings (any setting, the version included), a member present in two directories
+(duplicate), and members missing from all of them (gaps). Incomplete members (no complete
+sweep.csv) count as missing.
+
+Writes into DIR (which must not be one of the inputs):
+  ensemble.json     schema mwfoam-merged/1: the settings, the sources and their shards
+  members.csv       every member's sweep table: member, seed, then the sweep columns without
+                    wall_s (deterministic: identical for any threads, shards or restarts)
+  wall_times.csv    member, phi, wall_s (the non-deterministic part)
+  final_forces.csv  member, i, j, force of every member's final state
+  snapshot.json     the state drawn in foam.svg
+and the analysis of `mwfoam analyse`:
+{ANALYSIS_FILES}
+
+Example:
+  mwfoam merge part_0 part_1 part_2 -o all")
+)]
+pub struct MergeArgs {
+    /// Ensemble directories to join.
+    #[arg(required = true, value_name = "DIR")]
+    pub inputs: Vec<PathBuf>,
+    #[command(flatten)]
+    pub analysis: AnalysisArgs,
+    /// Output directory.
+    #[arg(short = 'o', long = "output", value_name = "DIR")]
+    pub output: PathBuf,
+}
+
+#[derive(Debug, Args)]
+#[command(
+    about = "Analyse an ensemble as in section 5: φc, ε(Δφ), Z − Z_c(Δφ), forces, pictures",
+    long_about = format!("\
+Analyse one or more ensemble directories (from `mwfoam ensemble` or `mwfoam merge`; several
+are joined as by merge, with the same refusals) as in section 5 of the paper:
+
+- φc per member by the paper's fit: a straight line through sqrt(ε) of the eight converged
+  states nearest jamming (largest φ) with ε > 1e-4, extrapolated to ε = 0. The threshold is
+  read as one on ε: states relaxed to 1e-4 γ keep a noise floor ε ~ 1e-8 (sqrt(ε) ~ 1e-4).
+  Reported as liquid fraction φc and as packing fraction 1 − φc (the paper: 0.843 ± 0.003).
+- Every member's converged states shifted by its own φc, Δφ = φc − φ, and ε and Z − Z_c
+  averaged in bins of Δφ (--bin-width, the paper's 0.001); members without a φc are left out.
+- Power laws ⟨ε⟩ ∝ Δφ^β (paper 2.2) and ⟨Z − Z_c⟩ ∝ Δφ^β (paper 0.52): least squares on
+  log–log axes through the bin means in the fit range, with the standard errors of exponent
+  and prefactor (statistical only: they do not cover the choice of fit range).
+- The fraction of members converged at each φ, and the density of normalised contact
+  forces f/⟨f⟩ over the final states.
+
+Writes into OUTDIR (created if needed; it may be the ensemble directory itself):
+{ANALYSIS_FILES}
+
+Example:
+  mwfoam analyse ens -o ens_analysis")
+)]
+pub struct AnalyseArgs {
+    /// Ensemble directories.
+    #[arg(required = true, value_name = "DIR")]
+    pub inputs: Vec<PathBuf>,
+    /// Analyse the complete members found even if some are missing (a running or partial
+    /// ensemble); duplicates and mixed settings are still refused.
+    #[arg(long)]
+    pub partial: bool,
+    #[command(flatten)]
+    pub analysis: AnalysisArgs,
+    /// Output directory.
+    #[arg(short = 'o', long = "output", value_name = "OUTDIR")]
+    pub output: PathBuf,
+}
+
+#[derive(Debug, Args)]
+#[command(
+    about = "Draw a foam state as SVG (deformed outlines, force network, energies) + CSV",
+    long_about = format!("\
+Draw a foam (Figure 8, left): every bubble as its deformed Morse–Witten outline ρ(θ)
+(eqs. 1–2) with the periodic images clipped to the box, shaded by its excess energy ε_i,
+and the contact-force network with line width proportional to the force.
+
+Writes PICTURE.svg and beside it PICTURE.csv (one row per bubble: index, x, y, radius,
+energy, contacts) and PICTURE_contacts.csv (one row per contact: i, j, image shift, force,
+the segment drawn). The input is read as by `relax` (a JSON state carries its contacts and
+forces; an .xyz or x y r file has none, so only the circles are drawn).
+
+Example:
+  mwfoam render sweep_out/state_0.1300.json -o foam.svg")
+)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// Picture width in pixels.
+    #[arg(long, default_value_t = 800.0, value_parser = positive, value_name = "PX")]
+    pub width: f64,
+    /// Do not draw the contact-force network.
+    #[arg(long)]
+    pub no_forces: bool,
+    /// Do not shade bubbles by their excess energy.
+    #[arg(long)]
+    pub no_energy: bool,
+    /// Title line (default: "Morse–Witten foam").
+    #[arg(long, value_name = "TEXT")]
+    pub title: Option<String>,
+    /// Output SVG.
+    #[arg(short = 'o', long = "output", value_name = "PICTURE.svg")]
+    pub output: PathBuf,
+}
+
+#[derive(Debug, Args)]
+#[command(
+    about = "Figure 6a: the hexagonal foam vs the analytic Morse–Witten solution, Princen and eq. 20",
+    long_about = format!("\
+The ordered monodisperse hexagonal foam (Figure 6a): a lattice of --cols × --rows bubbles
+(R = 1) stepped down from the wet limit φc = 1 − π/(2√3) ≈ 0.0931 in steps of --step in
+Δφ = φc − φ, each step from the previous equilibrium, with the solver options below (the
+default solver unless --scheme paper). Compared at every step with
+- the analytic Morse–Witten solution: x/R = k f − f²/8 = 1 − sqrt(φh/(φh + Δφ)),
+  k = (6 − √3π)/(2π), ε = (3/2π)(x/R) f;
+- Princen's exact result: with c = 2√3 − π, u = sqrt(2√3 φ/c),
+  ε = (4√3 − 2cu) / (2 sqrt(π(2√3 − c u²))) − 1;
+- eq. (20): ε = (3/√(2π) · Δφ/(Δφ + φh))², φh = π/(2√3).
+Past Δφ ≈ 0.02937 the hexagonal Morse–Witten equations have no solution; a step there is
+recorded as not converged (validity exceeded).
+
+Writes into DIR:
+  hexagonal.csv           per Δφ: φ, converged, f and ε simulated, analytic f and ε, Princen,
+                          eq. 20, relative deviations
+  hexagonal.md            the same as a table
+  eps_hexagonal.svg       ε vs Δφ (log–log): simulation, Morse–Witten, Princen, eq. 20
+  eps_hexagonal.csv       the plotted data
+
+Example:
+  mwfoam hexagonal -o hex")
+)]
+pub struct HexagonalArgs {
+    /// Lattice columns.
+    #[arg(long, default_value_t = 6, value_name = "C")]
+    pub cols: usize,
+    /// Lattice rows (even).
+    #[arg(long, default_value_t = 6, value_name = "R")]
+    pub rows: usize,
+    /// Step in Δφ.
+    #[arg(long, default_value_t = 0.001, value_parser = positive, value_name = "S")]
+    pub step: f64,
+    /// Largest Δφ (the equations have no solution past ≈ 0.02937).
+    #[arg(long, default_value_t = 0.03, value_parser = positive, value_name = "DPHI")]
+    pub to: f64,
+    #[command(flatten)]
+    pub solve: SolveArgs,
+    /// Output directory.
+    #[arg(short = 'o', long = "output", value_name = "DIR")]
+    pub output: PathBuf,
+}
+
+#[derive(Debug, Args)]
+#[command(
+    about = "Figure 3: two bubbles pressed together, geometric overlap test vs eq. 9",
+    long_about = format!("\
+The geometric two-bubble test of Figure 3: bubbles of radii 1 ± ΔR drawn with the profile of
+eqs. (1)–(2) for a point force f are moved apart until their outlines (polygons of 4096
+vertices, overlap areas by parry2d-f64) no longer overlap; 1 − Δ12/2R0 is compared with
+eq. (9), 3f/4π − (f²/8)(1 − ΔR²), and with its linear part 3f/4π. ΔR ∈ {{0, 0.2, 0.4}},
+f = f_max/K, 2 f_max/K, …, f_max.
+
+Writes into DIR:
+  two_bubble_table.csv    ΔR, f, geometric 1 − Δ12/2R0, eq. 9, relative errors of eq. 9 and
+                          of the linear part
+  two_bubble.md           the same as a table
+  two_bubble.svg          1 − Δ12/2R0 vs f: geometric points, eq. 9 lines, linear part
+  two_bubble_error.svg    relative error of eq. 9 vs f (the paper: below 2 % for f < 0.5)
+  and the plotted data beside each picture (.csv)
+
+Example:
+  mwfoam two-bubble -o two")
+)]
+pub struct TwoBubbleArgs {
+    /// Largest force f_max (γ); at most 4.
+    #[arg(long, default_value_t = 0.5, value_parser = positive, value_name = "F")]
+    pub max_force: f64,
+    /// Forces K per size difference.
+    #[arg(long, default_value_t = 10, value_name = "K")]
+    pub points: usize,
+    /// Output directory.
+    #[arg(short = 'o', long = "output", value_name = "DIR")]
+    pub output: PathBuf,
+}
+
+#[derive(Debug, Args)]
+#[command(
+    about = "Run the built-in demo: a small ensemble swept through jamming, analysed, with a report",
+    long_about = format!("\
+The README's main job, with built-in defaults and no input files: `mwfoam ensemble` with 16
+foams × 100 bubbles, polydispersity (CV of R) 0.21, master seed 1, the paper's sweep
+0.18 → 0.12 by 0.001, then `mwfoam analyse` of it, then report.md comparing with the paper
+(φc ≈ 0.843 ± 0.003 as packing fraction, ε ∝ Δφ^2.2, Z − Z_c ∝ Δφ^0.52). Members run in
+parallel; results do not depend on the thread count. Rerunning into the same DIR reuses the
+finished members.
+
+Writes into DIR: the ensemble (ensemble.json, member_<k>/…, see `mwfoam ensemble --help`),
+the analysis:
+{ANALYSIS_FILES}
+and demo.json (settings) and report.md. About a minute in a release build on 2 cores.
 
 {UNITS}
 
@@ -290,15 +690,21 @@ pub struct DemoArgs {
     /// Output directory.
     #[arg(short = 'o', long = "output", value_name = "DIR")]
     pub output: PathBuf,
-    /// Number of ensemble members (foams); member k uses seed k.
-    #[arg(long, default_value_t = 4, value_name = "M")]
+    /// Number of ensemble members (foams).
+    #[arg(long, default_value_t = 16, value_name = "M")]
     pub members: usize,
     /// Bubbles per foam.
     #[arg(long, default_value_t = 100, value_name = "N")]
     pub n: usize,
     /// Polydispersity (coefficient of variation of R).
-    #[arg(long, default_value_t = 0.2, value_name = "P", value_parser = polydispersity)]
+    #[arg(long, default_value_t = 0.21, value_name = "P", value_parser = polydispersity)]
     pub polydispersity: f64,
+    /// Master seed.
+    #[arg(long, default_value_t = 1, value_name = "S")]
+    pub seed: u64,
+    /// Sweep step |Δφ| (0.18 → 0.12).
+    #[arg(long, value_name = "S", default_value_t = 0.001, value_parser = positive)]
+    pub step: f64,
     /// Worker threads (default: all cores); results do not depend on it.
     #[arg(long, value_name = "T")]
     pub threads: Option<usize>,

@@ -35,7 +35,7 @@ pub fn run(a: &GenerateArgs) -> Result<(), CliError> {
             a.n, a.polydispersity, a.seed
         ))
     })?;
-    write_configuration(&a.output, &foam, a.seed, a.polydispersity)?;
+    write_configuration(&a.output, &foam, a.seed, a.polydispersity, command_line())?;
     let bx = foam.periodic_box();
     let b = foam.bubbles();
     eprintln!(
@@ -54,12 +54,13 @@ pub fn run(a: &GenerateArgs) -> Result<(), CliError> {
 }
 
 /// Write a generated foam: a JSON state for `.json`, extended XYZ otherwise, recording the
-/// generator, its settings, the seed and the command line.
+/// generator, its settings, the seed and `command` (the command line that made it).
 pub fn write_configuration(
     path: &Path,
     foam: &Foam,
     seed: u64,
     target_cv: f64,
+    command: String,
 ) -> Result<(), CliError> {
     let is_json = path
         .extension()
@@ -71,7 +72,7 @@ pub fn write_configuration(
             None,
             &SolverParams::default(),
             Some(seed),
-            Some(command_line()),
+            Some(command),
         );
         io::write_state(path, &rec)?;
     } else {
@@ -83,7 +84,7 @@ pub fn write_configuration(
             ("polydispersity_cv", fmt_real(b.polydispersity_cv())),
             ("polydispersity_paper", fmt_real(b.polydispersity_paper())),
             ("seed", seed.to_string()),
-            ("command", command_line()),
+            ("command", command),
         ];
         io::write_xyz(path, foam, &extra)?;
     }

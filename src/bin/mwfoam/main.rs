@@ -1,15 +1,19 @@
 //! `mwfoam`: the command-line tool over the Morse–Witten engine.
 //!
-//! First cut of the command-line contract of issue 3: `generate`, `relax`, `sweep` and `demo`.
+//! The command-line contract of issue 3: `generate`, `relax`, `sweep`, `ensemble`, `merge`,
+//! `analyse`, `render`, `hexagonal`, `two-bubble` and `demo`.
 //! Logs and progress go to stderr, data to files (written atomically through `mwfoam::io`).
 //! Errors end the process with a non-zero exit code and one line on stderr naming the
 //! problem: 1 for bad input or a failed run, 2 for a bad command line or a feature that is
 //! not implemented yet.
 
+mod analyse;
 mod cli;
 mod demo;
-mod fit;
+mod ensemble;
+mod figures;
 mod generate;
+mod merge;
 mod sweep;
 mod util;
 
@@ -35,6 +39,12 @@ fn main() -> ExitCode {
         Command::Generate(a) => generate::run(&a),
         Command::Relax(a) => sweep::run_relax(&a),
         Command::Sweep(a) => sweep::run_sweep_command(&a),
+        Command::Ensemble(a) => ensemble::run(&a),
+        Command::Merge(a) => merge::run(&a),
+        Command::Analyse(a) => analyse::run(&a),
+        Command::Render(a) => figures::run_render(&a),
+        Command::Hexagonal(a) => figures::run_hexagonal(&a),
+        Command::TwoBubble(a) => figures::run_two_bubble(&a),
         Command::Demo(a) => demo::run(&a),
     };
     match result {

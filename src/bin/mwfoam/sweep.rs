@@ -194,31 +194,36 @@ pub fn state_name(phi: f64) -> String {
     format!("state_{phi:.4}.json")
 }
 
-/// Where a sweep writes: the table, the per-step states (if wanted) and what they record.
+/// Where a sweep writes: the table (if wanted), the per-step states (if wanted) and what
+/// they record.
 pub struct SweepOutput<'a> {
-    pub csv: PathBuf,
+    /// Rewritten after every step when given (so it is always complete on disk).
+    pub csv: Option<PathBuf>,
     pub states_dir: Option<&'a Path>,
     pub seed: Option<u64>,
     pub command: String,
 }
 
 /// Relax `foam` at every φ of `phis` in turn: each step starts from the previous
-/// equilibrium. After every step the whole table is rewritten (atomically) to `out.csv`, the
-/// state is written to `states_dir/state_<phi>.json` when `out.states_dir` is given, and
-/// `on_step` is called.
+/// equilibrium. After every step the whole table is rewritten (atomically) to `out.csv` when
+/// given, the state is written to `states_dir/state_<phi>.json` when `out.states_dir` is
+/// given, and `on_step` is called with the step and the relaxed foam (its error stops the
+/// sweep).
 pub fn sweep(
     foam: &mut Foam,
     phis: &[f64],
     params: &SolverParams,
     out: &SweepOutput,
-    mut on_step: impl FnMut(&Step),
+    mut on_step: impl FnMut(&Step, &Foam) -> Result<(), CliError>,
 ) -> Result<Vec<Step>, CliError> {
     let mut table = CsvTable::new(&SWEEP_COLUMNS);
     let mut steps = Vec::with_capacity(phis.len());
     for &phi in phis {
         let step = Step::run(foam, phi, params)?;
         table.push(&step.csv_row());
-        table.write(&out.csv)?;
+        if let Some(csv) = &out.csv {
+            table.write(csv)?;
+        }
         if let Some(dir) = out.states_dir {
             let rec = StateRecord::new(
                 foam,
@@ -229,7 +234,7 @@ pub fn sweep(
             );
             io::write_state(&dir.join(state_name(phi)), &rec)?;
         }
-        on_step(&step);
+        on_step(&step, foam)?;
         steps.push(step);
     }
     Ok(steps)
@@ -335,7 +340,7 @@ pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
         a.output.display()
     );
     let out = SweepOutput {
-        csv: a.output.join("sweep.csv"),
+        csv: Some(a.output.join("sweep.csv")),
         states_dir: Some(&a.output),
         seed,
         command: command_line(),
@@ -343,8 +348,9 @@ pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
     let t = Instant::now();
     let steps = pool
         .install(|| {
-            sweep(&mut foam, &phis, &params, &out, |s| {
-                eprintln!("sweep: {}", s.progress_line())
+            sweep(&mut foam, &phis, &params, &out, |s, _| {
+                eprintln!("sweep: {}", s.progress_line());
+                Ok(())
             })
         })
         .map_err(|e| e.in_file(&a.input.input))?;

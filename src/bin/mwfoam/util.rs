@@ -128,3 +128,129 @@ pub fn print_warnings(warnings: &[String]) {
         eprintln!("mwfoam: warning: {}", single_line(w));
     }
 }
+
+/// A CSV table read back: header and rows of fields (RFC 4180 quoting, as
+/// `mwfoam::io::csv_row` writes it; `#` comment lines before the header are skipped).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CsvText {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+impl CsvText {
+    /// The index of column `name`.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+}
+
+/// Parse CSV text; `what` names the file in errors.
+pub fn parse_csv(text: &str, what: &str) -> Result<CsvText, CliError> {
+    let mut records: Vec<Vec<String>> = Vec::new();
+    let mut field = String::new();
+    let mut record: Vec<String> = Vec::new();
+    let mut quoted = false;
+    let mut line = 1;
+    let mut chars = text.chars().peekable();
+    // Skip comment lines before the header.
+    while chars.peek() == Some(&'#') {
+        for c in chars.by_ref() {
+            if c == '\n' {
+                line += 1;
+                break;
+            }
+        }
+    }
+    while let Some(c) = chars.next() {
+        if quoted {
+            match c {
+                '"' if chars.peek() == Some(&'"') => {
+                    chars.next();
+                    field.push('"');
+                }
+                '"' => quoted = false,
+                '\n' => {
+                    line += 1;
+                    field.push(c);
+                }
+                _ => field.push(c),
+            }
+            continue;
+        }
+        match c {
+            '"' if field.is_empty() => quoted = true,
+            ',' => record.push(std::mem::take(&mut field)),
+            '\r' => {}
+            '\n' => {
+                record.push(std::mem::take(&mut field));
+                records.push(std::mem::take(&mut record));
+                line += 1;
+            }
+            _ => field.push(c),
+        }
+    }
+    if quoted {
+        return Err(CliError::Input(format!(
+            "{what}: unterminated quoted field at line {line}"
+        )));
+    }
+    if !field.is_empty() || !record.is_empty() {
+        record.push(field);
+        records.push(record);
+    }
+    let mut it = records.into_iter();
+    let header = it
+        .next()
+        .ok_or_else(|| CliError::Input(format!("{what}: empty CSV file (no header)")))?;
+    let rows: Vec<Vec<String>> = it.collect();
+    for (k, r) in rows.iter().enumerate() {
+        if r.len() != header.len() {
+            return Err(CliError::Input(format!(
+                "{what}: row {} has {} fields, the header {}",
+                k + 1,
+                r.len(),
+                header.len()
+            )));
+        }
+    }
+    Ok(CsvText { header, rows })
+}
+
+/// Read and parse a CSV file.
+pub fn read_csv(path: &Path) -> Result<CsvText, CliError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::Input(format!("{}: cannot read: {e}", path.display())))?;
+    parse_csv(&text, &path.display().to_string())
+}
+
+/// Read and parse a JSON file.
+pub fn read_json(path: &Path) -> Result<serde_json::Value, CliError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::Input(format!("{}: cannot read: {e}", path.display())))?;
+    serde_json::from_str(&text)
+        .map_err(|e| CliError::Input(format!("{}: not valid JSON: {e}", path.display())))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_round_trips_quoted_fields() {
+        let rows = [
+            vec!["a".to_string(), "b, c".to_string(), "say \"x\"".to_string()],
+            vec!["1".to_string(), String::new(), "2".to_string()],
+        ];
+        let mut t = mwfoam::io::CsvTable::new(&["h1", "h2", "h3"]);
+        t.comments.push("settings".into());
+        for r in &rows {
+            t.push(r);
+        }
+        let back = parse_csv(&t.to_csv(), "test").unwrap();
+        assert_eq!(back.header, vec!["h1", "h2", "h3"]);
+        assert_eq!(back.rows, rows.to_vec());
+        assert_eq!(back.column("h2"), Some(1));
+        assert!(parse_csv("a,b\n1\n", "t").is_err());
+        assert!(parse_csv("", "t").is_err());
+    }
+}
