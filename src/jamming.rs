@@ -15,6 +15,11 @@
 //!     with ε above the threshold. For a monotonic ε(φ) these are also the eight of lowest
 //!     ε, but a 100-bubble foam has rearrangements after which ε drops, and picking by ε
 //!     value would then mix points of different branches;
+//!   - the points come from one branch: walking from large to small φ, every drop of ε is a
+//!     rearrangement that starts a new branch, and the line goes through the points above
+//!     the threshold of the first branch that has at least [`MIN_FIT_POINTS`] of them (the
+//!     [`FIT_POINTS`] nearest jamming). Without this a drop just past the threshold — seen
+//!     in about one 100-bubble foam in six — bends the line and throws φc off by up to 0.17;
 //!   - only converged states enter ([`member_phi_c`] filters them).
 //! - **Power laws with uncertainties** ([`power_law_fit`]): y = A x^β by ordinary least
 //!   squares on (ln x, ln y), with the standard errors of β and ln A from the scatter of the
@@ -216,6 +221,9 @@ pub struct PhiCFit {
     pub intercept: Real,
     /// Points the line went through (≤ [`FIT_POINTS`]).
     pub points: usize,
+    /// The largest and smallest φ of those points.
+    pub phi_max: Real,
+    pub phi_min: Real,
 }
 
 impl PhiCFit {
@@ -226,18 +234,37 @@ impl PhiCFit {
 }
 
 /// φc from a sweep's (φ, ε) points (converged states only): least-squares line
-/// sqrt(ε) = a + b φ through the [`FIT_POINTS`] points of largest φ (nearest jamming) among
-/// those with ε > [`ENERGY_THRESHOLD`], and φc = −a / b. None with fewer than
-/// [`MIN_FIT_POINTS`] such points, or when the line does not fall towards jamming (b ≥ 0
-/// would mean ε grows with the liquid fraction).
+/// sqrt(ε) = a + b φ through the [`FIT_POINTS`] points of largest φ (nearest jamming) with
+/// ε > [`ENERGY_THRESHOLD`] on the first branch that has at least [`MIN_FIT_POINTS`] such
+/// points (a branch ends where ε drops as φ decreases: a rearrangement), and φc = −a / b.
+/// None without such a branch, or when the line does not fall towards jamming (b ≥ 0 would
+/// mean ε grows with the liquid fraction).
 pub fn fit_phi_c(points: &[(Real, Real)]) -> Option<PhiCFit> {
-    let mut above: Vec<(Real, Real)> = points
+    let mut pts: Vec<(Real, Real)> = points
         .iter()
         .copied()
-        .filter(|&(phi, e)| phi.is_finite() && e.is_finite() && e > ENERGY_THRESHOLD)
+        .filter(|&(phi, e)| phi.is_finite() && e.is_finite())
         .collect();
-    above.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.total_cmp(&b.1)));
-    above.truncate(FIT_POINTS);
+    // Decreasing φ; equal φ by increasing ε, so a duplicate is never a drop.
+    pts.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.total_cmp(&b.1)));
+    let mut above: Vec<(Real, Real)> = Vec::with_capacity(FIT_POINTS);
+    let mut previous: Option<Real> = None;
+    for &(phi, e) in &pts {
+        if previous.is_some_and(|p| e < p) {
+            // A rearrangement: keep the branch if it is long enough, else start again.
+            if above.len() >= MIN_FIT_POINTS {
+                break;
+            }
+            above.clear();
+        }
+        previous = Some(e);
+        if e > ENERGY_THRESHOLD {
+            above.push((phi, e));
+            if above.len() == FIT_POINTS {
+                break;
+            }
+        }
+    }
     if above.len() < MIN_FIT_POINTS {
         return None;
     }
@@ -251,6 +278,8 @@ pub fn fit_phi_c(points: &[(Real, Real)]) -> Option<PhiCFit> {
         slope: line.slope,
         intercept: line.intercept,
         points: above.len(),
+        phi_max: above[0].0,
+        phi_min: above[above.len() - 1].0,
     })
 }
 
@@ -640,6 +669,36 @@ mod tests {
         let fit = fit_phi_c(&pts).unwrap();
         assert_eq!(fit.points, FIT_POINTS);
         assert!((fit.phi_c - 0.16).abs() < 1e-12, "{fit:?}");
+    }
+
+    #[test]
+    fn a_rearrangement_inside_the_fit_window_starts_a_new_branch() {
+        // ε = (2 (0.16 − φ))² crosses 1e-4 at φ = 0.155; below φ = `drop` a rearrangement
+        // leaves ε = (2 (0.145 − φ))² + 2e-5, a second branch jamming at 0.145.
+        let sweep = |drop: f64| -> Vec<(f64, f64)> {
+            (0..=40)
+                .map(|k| {
+                    let phi = ((0.17 - 0.001 * k as f64) * 1e12).round() / 1e12;
+                    let e = if phi > drop {
+                        (2.0 * (0.16 - phi).max(0.0)).powi(2) + 1e-8
+                    } else {
+                        (2.0 * (0.145 - phi).max(0.0)).powi(2) + 2e-5
+                    };
+                    (phi, e)
+                })
+                .collect()
+        };
+        // Drop after φ = 0.150: the first branch has 0.155 … 0.150 above the threshold.
+        let fit = fit_phi_c(&sweep(0.1495)).unwrap();
+        assert_eq!(fit.points, 6, "{fit:?}");
+        assert!((fit.phi_max - 0.155).abs() < 1e-12 && (fit.phi_min - 0.150).abs() < 1e-12);
+        assert!((fit.phi_c - 0.16).abs() < 1e-4, "{fit:?}");
+        // Drop after φ = 0.154: two points are too few, so the second branch is used, its
+        // eight points nearest jamming with ε > 1e-4 (φ ≤ 0.140).
+        let fit = fit_phi_c(&sweep(0.1535)).unwrap();
+        assert_eq!(fit.points, 8, "{fit:?}");
+        assert!((fit.phi_max - 0.140).abs() < 1e-12, "{fit:?}");
+        assert!((fit.phi_c - 0.145).abs() < 2e-3, "{fit:?}");
     }
 
     #[test]

@@ -145,25 +145,31 @@ fn bins_table(bins: &[Bin], range: &FitRange) -> CsvTable {
 }
 
 /// The log–log plot of binned means with the fit and the paper's exponent.
+#[allow(clippy::too_many_arguments)]
 fn scaling_plot(
     title: String,
     y_label: &str,
     symbol: &str,
     bins: &[Bin],
+    range: &FitRange,
     fit: &Option<PowerLawFit>,
     paper: f64,
     bin_width: f64,
 ) -> Plot {
-    let pts: Vec<(f64, f64)> = bins
+    let fitted = range.select(bins);
+    let (inside, outside): (Vec<&Bin>, Vec<&Bin>) = bins
         .iter()
         .filter(|b| b.dphi_mean > 0.0 && b.mean > 0.0)
-        .map(|b| (b.dphi_mean, b.mean))
-        .collect();
-    let mut series = vec![Series::new(
-        format!("⟨{symbol}⟩, bins {bin_width}"),
-        pts,
-        Style::Points,
-    )];
+        .partition(|b| fitted.iter().any(|x| std::ptr::eq(*x, *b)));
+    let pts = |v: &[&Bin]| v.iter().map(|b| (b.dphi_mean, b.mean)).collect::<Vec<_>>();
+    let mut series = vec![
+        Series::new(
+            format!("⟨{symbol}⟩, bins {bin_width}"),
+            pts(&inside),
+            Style::Points,
+        ),
+        Series::new("bins left out of the fit", pts(&outside), Style::Points),
+    ];
     if let Some(f) = fit {
         series.push(Series::new(
             format!("fit β = {}", pm(f.exponent, f.exponent_err)),
@@ -216,6 +222,8 @@ pub fn write_analysis(
         "phi_c",
         "packing_fraction",
         "fit_points",
+        "fit_phi_max",
+        "fit_phi_min",
         "sqrt_eps_slope",
         "sqrt_eps_intercept",
         "steps",
@@ -231,6 +239,8 @@ pub fn write_analysis(
             f(fit.map(|x| x.phi_c)),
             f(fit.map(|x| x.packing_fraction())),
             fit.map_or("0".into(), |x| x.points.to_string()),
+            f(fit.map(|x| x.phi_max)),
+            f(fit.map(|x| x.phi_min)),
             f(fit.map(|x| x.slope)),
             f(fit.map(|x| x.intercept)),
             m.points.len().to_string(),
@@ -272,6 +282,7 @@ pub fn write_analysis(
             "ε (eq. 18, per bubble)",
             "ε",
             &an.energy_bins,
+            &range,
             &an.energy_fit,
             PAPER_EPS_EXPONENT,
             a.bin_width,
@@ -285,6 +296,7 @@ pub fn write_analysis(
             "Z − Z_c (non-rattlers)",
             "Z − Z_c",
             &an.dz_bins,
+            &range,
             &an.dz_fit,
             PAPER_DZ_EXPONENT,
             a.bin_width,
@@ -395,7 +407,9 @@ pub fn write_analysis(
         "settings": data.settings_value,
         "phi_c_fit": {
             "rule": "straight line through sqrt(ε) of the converged states nearest jamming \
-                     (largest φ) with ε above the threshold, extrapolated to ε = 0",
+                     (largest φ) with ε above the threshold on the first branch (a drop of ε \
+                     as φ decreases, a rearrangement, starts a new branch) with at least \
+                     min_points of them, extrapolated to ε = 0",
             "energy_threshold": jamming::ENERGY_THRESHOLD,
             "points": jamming::FIT_POINTS,
             "min_points": jamming::MIN_FIT_POINTS,
@@ -589,7 +603,9 @@ fn report(data: &EnsembleData, o: &Outcome, packing: Option<jamming::Stats>) -> 
         s,
         "- φc per member: the paper's fit, a straight line through sqrt(ε) of the {} converged \
          states nearest jamming (largest φ) with ε > {:e}, extrapolated to ε = 0. The threshold \
-         is read as one on ε (states relaxed to 1e-4 γ keep a noise floor ε ~ 1e-8).",
+         is read as one on ε (states relaxed to 1e-4 γ keep a noise floor ε ~ 1e-8). The points \
+         come from one branch of ε(φ): a drop of ε as φ decreases (a rearrangement) starts a new \
+         branch, and the first branch with at least 3 points above the threshold is used.",
         jamming::FIT_POINTS,
         jamming::ENERGY_THRESHOLD
     );

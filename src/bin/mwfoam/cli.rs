@@ -520,6 +520,8 @@ are joined as by merge, with the same refusals) as in section 5 of the paper:
 - φc per member by the paper's fit: a straight line through sqrt(ε) of the eight converged
   states nearest jamming (largest φ) with ε > 1e-4, extrapolated to ε = 0. The threshold is
   read as one on ε: states relaxed to 1e-4 γ keep a noise floor ε ~ 1e-8 (sqrt(ε) ~ 1e-4).
+  The points come from one branch of ε(φ): where ε drops as φ decreases (a rearrangement) a
+  new branch starts, and the first branch with at least 3 points above 1e-4 is used.
   Reported as liquid fraction φc and as packing fraction 1 − φc (the paper: 0.843 ± 0.003).
 - Every member's converged states shifted by its own φc, Δφ = φc − φ, and ε and Z − Z_c
   averaged in bins of Δφ (--bin-width, the paper's 0.001); members without a φc are left out.
