@@ -1,0 +1,220 @@
+//! Regressions found by the fuzz targets in `fuzz/` (and the property tests), minimised and
+//! written as ordinary tests. Each names the target that found it.
+//!
+//! Tests marked `#[ignore = "bug: ..."]` reproduce a bug that is reported but not yet fixed
+//! in the library (run them with `cargo test --test fuzz_regressions -- --ignored`); remove
+//! the `ignore` with the fix. The others pin down behaviour the fuzzers checked.
+
+use mwfoam::io::{read_state, read_text, read_xyz, IoError, Loaded};
+use mwfoam::math::Real;
+use mwfoam::solver::{relax, SolverParams};
+use std::path::{Path, PathBuf};
+
+/// A scratch directory removed on drop.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(tag: &str) -> Self {
+        let d = std::env::temp_dir().join(format!("mwfoam-fuzzreg-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        Self(d)
+    }
+
+    fn file(&self, name: &str, contents: &str) -> PathBuf {
+        let p = self.0.join(name);
+        std::fs::write(&p, contents).unwrap();
+        p
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// What the fuzz targets check on every accepted foam (fuzz/fuzz_targets/common.rs).
+fn assert_inside(l: &Loaded) {
+    let bx = l.foam.periodic_box();
+    for (b, p) in l.foam.positions().iter().enumerate() {
+        assert!(
+            p.x >= 0.0 && p.x < bx.lx() && p.y >= 0.0 && p.y < bx.ly(),
+            "bubble {b} at {p:?} is outside the {} × {} box after reading (the readers promise \
+             positions wrapped into the box)",
+            bx.lx(),
+            bx.ly()
+        );
+    }
+}
+
+/// Either an error that names the file first, or a foam inside its box.
+fn assert_sane(path: &Path, r: &Result<Loaded, IoError>) {
+    match r {
+        Ok(l) => assert_inside(l),
+        Err(e) => assert!(
+            e.to_string().starts_with(&path.display().to_string()),
+            "{e}"
+        ),
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// 1. Coincident-centre check overflows its cell index (found by `read_text`, box 1e300).
+//
+// io/mod.rs `check_coincident` bins wrapped centres into cells of h = 1e-9 R0 with
+// `(p.x / h).floor() as i64`, which saturates at i64::MAX once x > 9.2e9 R0 (a centre, or
+// the periodic image of one at x = Lx, so any box side above ~9.2e9 R0); the neighbour loop
+// then computes `cx + dx` and overflows ("attempt to add with overflow", io/mod.rs:616) in
+// any build with overflow checks (the dev/test profile, the fuzz build); in release it wraps
+// silently. A box of 1e12 R0 with a bubble 1e10 R0 from the origin is enough, in any of the
+// three formats.
+// ---------------------------------------------------------------------------------------
+
+#[test]
+#[ignore = "bug: io::check_coincident i64 overflow for box sides above ~9.2e9 R0 (reported)"]
+fn huge_box_does_not_overflow_the_coincidence_grid_text() {
+    let s = Scratch::new("huge-text");
+    let p = s.file("huge.txt", "0 0 1\n1e10 0 1\n");
+    let r = read_text(&p, 1e12, 1e12);
+    assert_sane(&p, &r);
+}
+
+#[test]
+#[ignore = "bug: io::check_coincident i64 overflow for box sides above ~9.2e9 R0 (reported)"]
+fn huge_box_does_not_overflow_the_coincidence_grid_json() {
+    let s = Scratch::new("huge-json");
+    let p = s.file(
+        "huge.json",
+        r#"{"box": [1e12, 1e12], "radii": [1, 1], "positions": [[0, 0], [1e10, 0]]}"#,
+    );
+    let r = read_state(&p);
+    assert_sane(&p, &r);
+}
+
+#[test]
+#[ignore = "bug: io::check_coincident i64 overflow for box sides above ~9.2e9 R0 (reported)"]
+fn huge_box_does_not_overflow_the_coincidence_grid_xyz() {
+    let s = Scratch::new("huge-xyz");
+    let p = s.file(
+        "huge.xyz",
+        "2\nLattice=\"1e12 0 0 0 1e12 0 0 0 1\" Properties=species:S:1:pos:R:2:radius:R:1\n\
+         B 0 0 1\nB 1e10 0 1\n",
+    );
+    let r = read_xyz(&p);
+    assert_sane(&p, &r);
+}
+
+/// Just below the saturation point the check works and still finds coincident centres.
+#[test]
+fn large_box_below_the_overflow_still_reads_and_finds_coincident_centres() {
+    let s = Scratch::new("large");
+    let p = s.file("large.txt", "0 0 1\n9e8 0 1\n");
+    let l = read_text(&p, 1e9, 1e9).expect("a large but valid box");
+    assert_inside(&l);
+    let p = s.file("coincident.txt", "5e8 5e8 1\n5e8 5e8 1\n");
+    let e = read_text(&p, 1e9, 1e9).unwrap_err();
+    assert!(matches!(e, IoError::CoincidentCentres { .. }), "{e}");
+}
+
+// ---------------------------------------------------------------------------------------
+// 2. Positions far outside the box are not wrapped into it (found by `read_text`).
+//
+// The readers wrap every centre with PeriodicBox::wrap (space.rs), x − floor(x/L)·L, which
+// cancels catastrophically once x/L is large: in a 10 × 10 box, y = 1028874795239854924
+// comes back as −128 (another fuzz input came back at x = −9.6e52). The foam is accepted with bubbles far outside
+// the box, which the solver's grid then handles with saturated image shifts. (The property
+// tests found the same wrap returning small negative values near far lattice lines and for
+// negative subnormals: tests/properties.rs.) Either wrapping exactly (`rem_euclid`) or
+// refusing coordinates too far from the box to wrap would do.
+// ---------------------------------------------------------------------------------------
+
+#[test]
+#[ignore = "bug: PeriodicBox::wrap leaves far coordinates outside the box (reported)"]
+fn far_coordinates_are_wrapped_into_the_box_text() {
+    let s = Scratch::new("far-text");
+    let p = s.file("far.txt", "1 1 1\n7.4 1028874795239854924 1\n");
+    let r = read_text(&p, 10.0, 10.0);
+    assert_sane(&p, &r);
+}
+
+#[test]
+#[ignore = "bug: PeriodicBox::wrap leaves far coordinates outside the box (reported)"]
+fn far_coordinates_are_wrapped_into_the_box_json_and_xyz() {
+    let s = Scratch::new("far-json");
+    let p = s.file(
+        "far.json",
+        r#"{"box": [10, 10], "radii": [1, 1], "positions": [[1, 1], [5, 1028874795239854924]]}"#,
+    );
+    assert_sane(&p, &read_state(&p));
+    let p = s.file(
+        "far.xyz",
+        "2\nLattice=\"10 0 0 0 10 0 0 0 1\"\nB 1 1 0\nB 5 1028874795239854924 0\n",
+    );
+    // (no radius column: refused either way; with one it is the same as JSON)
+    assert!(read_xyz(&p).is_err());
+    let p = s.file(
+        "far2.xyz",
+        "2\nLattice=\"10 0 0 0 10 0 0 0 1\" Properties=species:S:1:pos:R:2:radius:R:1\n\
+         B 1 1 1\nB 5 1028874795239854924 1\n",
+    );
+    assert_sane(&p, &read_xyz(&p));
+}
+
+#[test]
+#[ignore = "bug: PeriodicBox::wrap returns -5e-324 for a negative subnormal (reported)"]
+fn negative_subnormal_coordinate_is_wrapped_into_the_box() {
+    let s = Scratch::new("subnormal");
+    let p = s.file("sub.txt", "1 -5e-324 1\n5 5 1\n");
+    assert_sane(&p, &read_text(&p, 10.0, 10.0));
+}
+
+/// A foam read with a coordinate far outside the box must still relax without a panic or a
+/// NaN (today the reader leaves the bubble at y = −128; the solver copes).
+#[test]
+fn foam_with_a_far_coordinate_relaxes_without_panic() {
+    let s = Scratch::new("far-relax");
+    let p = s.file("far.txt", "1 1 1\n5 1028874795239854924 1\n5 8 1\n");
+    let mut foam = read_text(&p, 10.0, 10.0).expect("accepted today").foam;
+    let r = relax(&mut foam, &SolverParams::default());
+    assert!(r.max_net_force.is_finite(), "{r:?}");
+    assert!(foam.positions().iter().all(|q| q.is_finite()));
+    assert!(r.converged || !r.stop.to_string().is_empty());
+}
+
+/// The exact inputs the fuzzer saved, as a table: each must give an error naming the file
+/// or a foam inside its box. (Box index as in fuzz/fuzz_targets/read_text.rs.)
+#[test]
+#[ignore = "bug: the two reported above"]
+fn saved_read_text_crashes() {
+    let cases: [(&str, Real, Real); 4] = [
+        // crash-…9dabdd482d06: check_coincident overflow (box from raw bits)
+        (
+            "713024 4.726968894271686 07085073846\n5.69105048717636 6.236414111028088 0.859834033\n",
+            5.492160661626974e241,
+            8.673113471414138e140,
+        ),
+        // crash-…1752b7bd5f07: y = 4.67e21 wraps to a position outside the box
+        (
+            "# =\n.015864355496965 4666666666676666823553 0.8380589192\n3.348451846 1.2112221693225487 1.287407879158453\n",
+            10.0,
+            10.0,
+        ),
+        // crash-…8bf403d0152a: x = 3.5e16 wraps to −4
+        (
+            "#- x y rP\u{0}\u{0}\u{0}43 y r\n5.400180379142928 3.6309504701404802 1.057814\n35215196913004707 89 1\n",
+            10.0,
+            10.0,
+        ),
+        // crash-…a65d6cfad4f7: box f64::MAX
+        (
+            "# x y r\n5.4001803791428932 .6309504701404802 1.0338427816157814\n3.62887 33187589 0.7281474053044504733495262\n2.2104 940.06768670482370543 0.822627603042\n",
+            Real::MAX,
+            Real::MAX,
+        ),
+    ];
+    let s = Scratch::new("saved");
+    for (k, (text, lx, ly)) in cases.iter().enumerate() {
+        let p = s.file(&format!("case{k}.txt"), text);
+        assert_sane(&p, &read_text(&p, *lx, *ly));
+    }
+}
