@@ -590,14 +590,19 @@ fn report(data: &EnsembleData, o: &Outcome, packing: Option<jamming::Stats>) -> 
         let _ = writeln!(s, "| {lo} – {hi} | {} | {} |", cell(e), cell(z));
     }
     let _ = writeln!(s);
-    let _ = writeln!(
-        s,
-        "{with_fit} of {} members gave a φc (the others have fewer than {} converged states with \
-         ε > {:e}).\n",
-        o.members,
-        jamming::MIN_FIT_POINTS,
-        jamming::ENERGY_THRESHOLD
-    );
+    if with_fit == o.members {
+        let _ = writeln!(s, "Every member gave a φc.\n");
+    } else {
+        let _ = writeln!(
+            s,
+            "{with_fit} of {} members gave a φc; the others have no branch of ε(φ) with {} \
+             converged states above ε = {:e} (or its line does not fall towards jamming) and are \
+             left out of the averages.\n",
+            o.members,
+            jamming::MIN_FIT_POINTS,
+            jamming::ENERGY_THRESHOLD
+        );
+    }
     let _ = writeln!(s, "## How these numbers are made\n");
     let _ = writeln!(
         s,
