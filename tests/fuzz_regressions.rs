@@ -218,3 +218,88 @@ fn saved_read_text_crashes() {
         assert_sane(&p, &read_text(&p, *lx, *ly));
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// 3. What an accepted state file may still do downstream (by hand, from the fuzz targets'
+//    invariants): huge but finite forces, extreme image shifts.
+// ---------------------------------------------------------------------------------------
+
+const TWO_BUBBLES: &str = r#""box": [10, 10], "radii": [1, 1], "positions": [[1, 1], [2.9, 1]]"#;
+
+fn state_with_contact(s: &Scratch, name: &str, detail: &str) -> PathBuf {
+    s.file(
+        name,
+        &format!(r#"{{{TWO_BUBBLES}, "contact_details": [{detail}]}}"#),
+    )
+}
+
+/// A contact force of 1e300 is finite and accepted by the reader; relaxing from it must
+/// report, not panic. Today it runs the machine out of memory (23.8 GB, then the OOM
+/// killer): fire::relax takes the bulge bound 0.1 R F from the stored force as the
+/// candidate margin, the cell grid falls back to brute force (fewer than 3 cells), and
+/// `brute_force_pairs` visits ceil(cutoff / L) = i32::MAX images per axis, every one
+/// within the (infinite when squared) cutoff, and pushes them all. Any stored force whose
+/// bulge exceeds a few box lengths (F ≳ 1e4 in a 10 × 10 box) blows up the same way.
+/// DANGER: run only under a memory limit, e.g.
+/// `(ulimit -v 4000000; cargo test --test fuzz_regressions -- --ignored relax_from)`.
+#[test]
+#[ignore = "bug: relax from a stored force of 1e300 allocates until OOM (reported); run under ulimit -v"]
+fn relax_from_a_huge_stored_force_does_not_panic() {
+    let s = Scratch::new("hugeforce");
+    let p = state_with_contact(
+        &s,
+        "f.json",
+        r#"{"i": 0, "j": 1, "shift": [0, 0], "force": 1e300, "x_ij": 0, "x_ji": 0}"#,
+    );
+    let mut foam = read_state(&p).expect("finite force is accepted").foam;
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        relax(&mut foam, &SolverParams::default())
+    }));
+    let r = r.expect("relax panicked on a state with a stored force of 1e300");
+    assert!(r.max_net_force.is_finite() || !r.converged, "{r:?}");
+}
+
+/// A stored contact with i > j and shift i32::MIN is accepted; writing the state back
+/// (which flips it to i < j and negates the shift) must not overflow. Today
+/// `StateRecord::new` panics "attempt to negate with overflow" (io/state.rs:338) in builds
+/// with overflow checks; `initial_forces` in solver/fire.rs and `contact_keys` in
+/// solver/mod.rs negate the same way.
+#[test]
+#[ignore = "bug: StateRecord::new negates shift i32::MIN (reported)"]
+fn writing_a_contact_with_an_extreme_shift_does_not_overflow() {
+    let s = Scratch::new("shift");
+    let p = state_with_contact(
+        &s,
+        "s.json",
+        r#"{"i": 1, "j": 0, "shift": [-2147483648, 0], "force": 0.01, "x_ij": 0, "x_ji": 0}"#,
+    );
+    let r = read_state(&p);
+    if let Ok(l) = r {
+        let res = std::panic::catch_unwind(|| {
+            mwfoam::io::StateRecord::new(&l.foam, None, &SolverParams::default(), None, None)
+                .to_json()
+        });
+        assert!(res.is_ok(), "StateRecord::new panicked on shift i32::MIN");
+    }
+}
+
+/// Deformations and forces of 1e200 are finite, so accepted; their product, the bubble
+/// energy, is not: the state written back must still read. Today `bubble_energy` is
+/// written as `[null, null]` and `read_state` refuses its own file ("invalid type: null,
+/// expected f64", bubble_energy is a plain `Vec<f64>`, not `nullable`).
+#[test]
+#[ignore = "bug: write_state writes null bubble energies that read_state refuses (reported)"]
+fn a_state_written_from_huge_accepted_values_reads_back() {
+    let s = Scratch::new("energy");
+    let p = state_with_contact(
+        &s,
+        "e.json",
+        r#"{"i": 0, "j": 1, "shift": [0, 0], "force": 1e200, "x_ij": 1e200, "x_ji": 1e200}"#,
+    );
+    let l = read_state(&p).expect("finite values are accepted");
+    let rec = mwfoam::io::StateRecord::new(&l.foam, None, &SolverParams::default(), None, None);
+    let out = s.0.join("back.json");
+    mwfoam::io::write_state(&out, &rec).unwrap();
+    let back = read_state(&out);
+    assert!(back.is_ok(), "{}", back.unwrap_err());
+}
