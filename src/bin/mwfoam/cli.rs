@@ -605,8 +605,9 @@ Past Δφ ≈ 0.02937 the hexagonal Morse–Witten equations have no solution; a
 recorded as not converged (validity exceeded).
 
 Writes into DIR:
-  hexagonal.csv           per Δφ: φ, converged, f and ε simulated, analytic f and ε, Princen,
-                          eq. 20, relative deviations
+  hexagonal.csv           per Δφ: φ, converged, f and ε simulated (of the state the solver
+                          stopped in, if not converged), analytic f and ε, Princen, eq. 20,
+                          relative deviations (NaN when not converged)
   hexagonal.md            the same as a table
   eps_hexagonal.svg       ε vs Δφ (log–log): simulation, Morse–Witten, Princen, eq. 20
   eps_hexagonal.csv       the plotted data

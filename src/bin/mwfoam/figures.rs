@@ -168,8 +168,12 @@ pub fn run_hexagonal(a: &HexagonalArgs) -> Result<(), CliError> {
             princen(r.phi),
             eq20(r.dphi),
         );
-        let dmw = (r.eps - emw) / emw;
-        let dp = (r.eps - ep) / ep;
+        // Deviations only for equilibria (a step that failed keeps the last good state).
+        let (dmw, dp) = if r.converged {
+            ((r.eps - emw) / emw, (r.eps - ep) / ep)
+        } else {
+            (f64::NAN, f64::NAN)
+        };
         if r.converged && dmw.is_finite() {
             worst = worst.max(dmw.abs());
         }
