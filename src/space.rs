@@ -93,12 +93,20 @@ impl PeriodicBox {
 }
 
 fn wrap1(x: Real, l: Real) -> Real {
-    let w = x - (x / l).floor() * l;
-    // Round-off can give exactly l for tiny negative x; keep the half-open interval.
+    let mut w = x - (x / l).floor() * l;
+    // x / l can round across an integer, leaving w an ulp outside [0, l): fold it back.
+    if w < 0.0 {
+        w += l;
+    }
     if w >= l {
-        0.0
+        w -= l;
+    }
+    // Whatever round-off is left (coordinates so far out that l is below their ulp) maps to
+    // the box edge; `+ 0.0` turns −0 into +0.
+    if (0.0..l).contains(&w) {
+        w + 0.0
     } else {
-        w
+        0.0
     }
 }
 
@@ -109,9 +117,24 @@ mod tests {
     #[test]
     fn wrap_is_idempotent_and_in_range() {
         let b = PeriodicBox::new(3.0, 2.0).unwrap();
-        for &(x, y) in &[(-1e-17, 0.0), (3.0, 2.0), (-7.3, 5.1), (1.5, -0.5), (1e6, -1e6)] {
+        let near_lines = [
+            (-1e-17, 0.0),
+            (3.0, 2.0),
+            (-7.3, 5.1),
+            (1.5, -0.5),
+            (1e6, -1e6),
+            (-5e-324, -0.0),
+            (3.0f64.next_up(), 2.0f64.next_down()),
+            (-3.0f64.next_up(), -6.0f64.next_down()),
+            (1e300, -1e300),
+        ];
+        for &(x, y) in &near_lines {
             let w = b.wrap(Vec2::new(x, y));
-            assert!(w.x >= 0.0 && w.x < 3.0 && w.y >= 0.0 && w.y < 2.0, "{w:?}");
+            assert!(
+                w.x >= 0.0 && w.x < 3.0 && w.y >= 0.0 && w.y < 2.0,
+                "{x} {y} → {w:?}"
+            );
+            assert!(w.x.is_sign_positive() && w.y.is_sign_positive());
             assert_eq!(b.wrap(w), w);
         }
     }

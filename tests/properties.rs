@@ -100,7 +100,6 @@ proptest! {
 /// idempotent there either. Ignored until space.rs is fixed (reported; `x.rem_euclid(L)`,
 /// exact in IEEE arithmetic, with the existing `w >= L → 0` guard, passes both).
 #[test]
-#[ignore = "bug in PeriodicBox::wrap: negative results for negative subnormals and near far lattice lines (reported)"]
 fn wrap_is_in_range_for_subnormals_and_near_far_lattice_lines() {
     let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(20_000));
     let near_lattice = (0.1..100.0f64, -1000i32..1000, -1.0..1.0f64)

@@ -613,7 +613,8 @@ fn check_coincident(
                 let (cx, cy) = cell(q);
                 for dx in -1..=1 {
                     for dy in -1..=1 {
-                        let Some(list) = grid.get(&(cx + dx, cy + dy)) else {
+                        let Some(list) = grid.get(&(cx.saturating_add(dx), cy.saturating_add(dy)))
+                        else {
                             continue;
                         };
                         for &other in list {

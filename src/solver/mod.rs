@@ -221,6 +221,7 @@ pub struct SolveReport {
 /// Relax `foam` towards equilibrium with `params`. The foam is updated in place; on failure
 /// it holds the last good state, and the report says why it stopped.
 pub fn relax(foam: &mut Foam, params: &SolverParams) -> SolveReport {
+    sanitise_starting_forces(foam);
     let start = contact_keys(foam);
     let mut outcome = match params.scheme {
         Scheme::Fire => fire::relax(foam, params),
@@ -247,6 +248,26 @@ pub fn relax(foam: &mut Foam, params: &SolverParams) -> SolveReport {
         conditions,
         action_reaction_residual: outcome.action_reaction_residual,
         failed_condition,
+    }
+}
+
+/// Starting forces are only a warm start: a non-finite or negative one becomes 0, and one
+/// above the single-contact turning force of eq. (7) (no Morse–Witten state has more) is
+/// capped there, so that a corrupt input cannot blow up the bulge bound and with it the
+/// neighbour search.
+fn sanitise_starting_forces(foam: &mut Foam) {
+    let radii = foam.radii().to_vec();
+    let cs = &mut foam.contacts;
+    for c in 0..cs.len() {
+        let (ri, rj) = (radii[cs.i[c] as usize], radii[cs.j[c] as usize]);
+        let cap = crate::morse_witten::single_contact_turning_force(ri, rj)
+            .min(crate::morse_witten::single_contact_turning_force(rj, ri));
+        let f = cs.force[c];
+        cs.force[c] = if f.is_finite() {
+            f.clamp(0.0, cap)
+        } else {
+            0.0
+        };
     }
 }
 
