@@ -88,7 +88,10 @@ impl Bubbles {
 
     /// Total undeformed area Σ π R_i².
     pub fn disk_area(&self) -> Real {
-        self.radii.iter().map(|r| std::f64::consts::PI * r * r).sum()
+        self.radii
+            .iter()
+            .map(|r| std::f64::consts::PI * r * r)
+            .sum()
     }
 
     /// Polydispersity as the coefficient of variation std(R)/<R> (population std):

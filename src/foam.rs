@@ -134,7 +134,9 @@ impl Foam {
         let after = self.bubbles.positions();
         for c in 0..self.contacts.len() {
             let (i, j) = (self.contacts.i[c] as usize, self.contacts.j[c] as usize);
-            let d = self.bx.displacement(before[i], before[j], self.contacts.shift[c]);
+            let d = self
+                .bx
+                .displacement(before[i], before[j], self.contacts.shift[c]);
             // The shift that reproduces the same vector from the wrapped centres.
             self.contacts.shift[c] = self.bx.min_image_shift(after[i] + d, after[j]);
         }

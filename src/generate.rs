@@ -56,7 +56,10 @@ pub fn hexagonal(cols: usize, rows: usize, phi: Real) -> Result<Foam, GenerateEr
         }
     }
     let radii = vec![1.0; cols * rows];
-    Ok(Foam::new(bx, Bubbles::new(positions, radii).map_err(FoamError::from)?)?)
+    Ok(Foam::new(
+        bx,
+        Bubbles::new(positions, radii).map_err(FoamError::from)?,
+    )?)
 }
 
 /// `n` radii with sample mean exactly 1 and coefficient of variation exactly `cv`.
@@ -112,7 +115,10 @@ pub fn random_unjammed(n: usize, cv: Real, phi: Real, seed: u64) -> Result<Foam,
     }
     let bx = PeriodicBox::new(side, side).map_err(FoamError::from)?;
     let pos: Vec<Vec2> = pos.iter().map(|p| bx.wrap(*p)).collect();
-    Ok(Foam::new(bx, Bubbles::new(pos, radii).map_err(FoamError::from)?)?)
+    Ok(Foam::new(
+        bx,
+        Bubbles::new(pos, radii).map_err(FoamError::from)?,
+    )?)
 }
 
 /// Minimise ½ Σ (R'_i + R'_j − d)² over overlapping pairs of disks inflated by 0.5 % with
@@ -156,7 +162,11 @@ fn soft_disk_fire(bx: &PeriodicBox, pos: &mut [Vec2], true_radii: &[Real]) -> Re
         let power: Real = force.iter().zip(&vel).map(|(f, v)| f.dot(*v)).sum();
         if power > 0.0 {
             let vn = vel.iter().map(|v| v.length_squared()).sum::<Real>().sqrt();
-            let fn_ = force.iter().map(|f| f.length_squared()).sum::<Real>().sqrt();
+            let fn_ = force
+                .iter()
+                .map(|f| f.length_squared())
+                .sum::<Real>()
+                .sqrt();
             for (v, f) in vel.iter_mut().zip(&force) {
                 *v = (1.0 - alpha) * *v + alpha * vn / fn_ * *f;
             }

@@ -41,7 +41,11 @@ pub fn g_between(u: Vec2, v: Vec2) -> Real {
 
 /// The deformation δR_i(θ) of eq. (2), superposed over a bubble's contacts: each contact
 /// given as (unit direction from the centre towards the contact, force F_ik).
-pub fn delta_r(radius: Real, direction: Vec2, contacts: impl IntoIterator<Item = (Vec2, Real)>) -> Real {
+pub fn delta_r(
+    radius: Real,
+    direction: Vec2,
+    contacts: impl IntoIterator<Item = (Vec2, Real)>,
+) -> Real {
     let sum: Real = contacts
         .into_iter()
         .map(|(u, f)| f * g_between(direction, u))
@@ -50,7 +54,11 @@ pub fn delta_r(radius: Real, direction: Vec2, contacts: impl IntoIterator<Item =
 }
 
 /// The profile ρ_i(θ) = R_i + δR_i(θ) of eq. (1) in the direction `direction`.
-pub fn rho(radius: Real, direction: Vec2, contacts: impl IntoIterator<Item = (Vec2, Real)>) -> Real {
+pub fn rho(
+    radius: Real,
+    direction: Vec2,
+    contacts: impl IntoIterator<Item = (Vec2, Real)>,
+) -> Real {
     radius + delta_r(radius, direction, contacts)
 }
 
@@ -189,7 +197,8 @@ mod tests {
         let (ri, rj) = (1.0, 1.0);
         let fs = single_contact_turning_force(ri, rj);
         let h = 1e-6;
-        let slope = (x_single_contact(fs + h, ri, rj) - x_single_contact(fs - h, ri, rj)) / (2.0 * h);
+        let slope =
+            (x_single_contact(fs + h, ri, rj) - x_single_contact(fs - h, ri, rj)) / (2.0 * h);
         assert!(slope.abs() < 1e-9);
         assert!(x_single_contact(fs, ri, rj) > x_single_contact(fs * 0.9, ri, rj));
         assert!(x_single_contact(fs, ri, rj) > x_single_contact(fs * 1.1, ri, rj));

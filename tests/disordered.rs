@@ -38,7 +38,11 @@ fn sweep(n: usize, cv: f64, seed: u64) -> Vec<Step> {
         if report.converged {
             // Independently re-checked: eq. 10, eq. 11, net force, F ≥ 0, no eq. 17 overlap.
             let c = check(&foam);
-            assert!(c.passes(&Tolerances::default()), "{:?}", c.failure(&Tolerances::default()));
+            assert!(
+                c.passes(&Tolerances::default()),
+                "{:?}",
+                c.failure(&Tolerances::default())
+            );
             assert!(foam.contacts.force.iter().all(|f| *f > 0.0));
         } else {
             assert!(
@@ -80,11 +84,19 @@ fn check_sweep(n: usize, cv: f64, seed: u64) {
             "N={n} cv={cv} seed={seed}: no convergence at φ = {:.3}",
             s.phi
         );
-        assert!(s.converged, "validity limit reached at φ = {:.3} (N={n} cv={cv})", s.phi);
+        assert!(
+            s.converged,
+            "validity limit reached at φ = {:.3} (N={n} cv={cv})",
+            s.phi
+        );
     }
     // Unjammed at the start: zero energy up to the noise floor that the 1e-4 γ net-force
     // tolerance leaves (residual forces ≲ 1e-4 give ε ≲ 1e-8).
-    assert!(steps[0].energy < 1e-7, "ε = {} at φ = 0.24", steps[0].energy);
+    assert!(
+        steps[0].energy < 1e-7,
+        "ε = {} at φ = 0.24",
+        steps[0].energy
+    );
     // Jammed and rising at the end: the jamming point is where ε first exceeds 1e-6.
     let jam = steps
         .iter()
@@ -97,7 +109,10 @@ fn check_sweep(n: usize, cv: f64, seed: u64) {
     let last = below.last().unwrap();
     assert!(last.energy > 1e-4, "ε = {} at φ = 0.12", last.energy);
     assert!(last.energy > 30.0 * below[0].energy);
-    let rising = below.windows(2).filter(|w| w[1].energy > w[0].energy).count();
+    let rising = below
+        .windows(2)
+        .filter(|w| w[1].energy > w[0].energy)
+        .count();
     assert!(
         rising as f64 >= 0.8 * (below.len() - 1) as f64,
         "ε rises on only {rising} of {} steps below the jamming point φ = {:.3}",

@@ -71,7 +71,6 @@ fn assert_sane(path: &Path, r: &Result<Loaded, IoError>) {
 // ---------------------------------------------------------------------------------------
 
 #[test]
-#[ignore = "bug: io::check_coincident i64 overflow for box sides above ~9.2e9 R0 (reported)"]
 fn huge_box_does_not_overflow_the_coincidence_grid_text() {
     let s = Scratch::new("huge-text");
     let p = s.file("huge.txt", "0 0 1\n1e10 0 1\n");
@@ -80,7 +79,6 @@ fn huge_box_does_not_overflow_the_coincidence_grid_text() {
 }
 
 #[test]
-#[ignore = "bug: io::check_coincident i64 overflow for box sides above ~9.2e9 R0 (reported)"]
 fn huge_box_does_not_overflow_the_coincidence_grid_json() {
     let s = Scratch::new("huge-json");
     let p = s.file(
@@ -92,7 +90,6 @@ fn huge_box_does_not_overflow_the_coincidence_grid_json() {
 }
 
 #[test]
-#[ignore = "bug: io::check_coincident i64 overflow for box sides above ~9.2e9 R0 (reported)"]
 fn huge_box_does_not_overflow_the_coincidence_grid_xyz() {
     let s = Scratch::new("huge-xyz");
     let p = s.file(
@@ -129,7 +126,6 @@ fn large_box_below_the_overflow_still_reads_and_finds_coincident_centres() {
 // ---------------------------------------------------------------------------------------
 
 #[test]
-#[ignore = "bug: PeriodicBox::wrap leaves far coordinates outside the box (reported)"]
 fn far_coordinates_are_wrapped_into_the_box_text() {
     let s = Scratch::new("far-text");
     let p = s.file("far.txt", "1 1 1\n7.4 1028874795239854924 1\n");
@@ -138,7 +134,6 @@ fn far_coordinates_are_wrapped_into_the_box_text() {
 }
 
 #[test]
-#[ignore = "bug: PeriodicBox::wrap leaves far coordinates outside the box (reported)"]
 fn far_coordinates_are_wrapped_into_the_box_json_and_xyz() {
     let s = Scratch::new("far-json");
     let p = s.file(
@@ -161,7 +156,6 @@ fn far_coordinates_are_wrapped_into_the_box_json_and_xyz() {
 }
 
 #[test]
-#[ignore = "bug: PeriodicBox::wrap returns -5e-324 for a negative subnormal (reported)"]
 fn negative_subnormal_coordinate_is_wrapped_into_the_box() {
     let s = Scratch::new("subnormal");
     let p = s.file("sub.txt", "1 -5e-324 1\n5 5 1\n");
@@ -184,7 +178,6 @@ fn foam_with_a_far_coordinate_relaxes_without_panic() {
 /// The exact inputs the fuzzer saved, as a table: each must give an error naming the file
 /// or a foam inside its box. (Box index as in fuzz/fuzz_targets/read_text.rs.)
 #[test]
-#[ignore = "bug: the two reported above"]
 fn saved_read_text_crashes() {
     let cases: [(&str, Real, Real); 4] = [
         // crash-…9dabdd482d06: check_coincident overflow (box from raw bits)
@@ -243,7 +236,6 @@ fn state_with_contact(s: &Scratch, name: &str, detail: &str) -> PathBuf {
 /// DANGER: run only under a memory limit, e.g.
 /// `(ulimit -v 4000000; cargo test --test fuzz_regressions -- --ignored relax_from)`.
 #[test]
-#[ignore = "bug: relax from a stored force of 1e300 allocates until OOM (reported); run under ulimit -v"]
 fn relax_from_a_huge_stored_force_does_not_panic() {
     let s = Scratch::new("hugeforce");
     let p = state_with_contact(

@@ -51,7 +51,11 @@ fn tight() -> SolverParams {
 
 fn assert_analytic(foam: &Foam, dphi: f64, eps_mw: f64, label: &str) {
     let f = analytic_force(dphi);
-    assert_eq!(foam.contacts.len(), 3 * foam.len(), "{label}: six contacts per bubble");
+    assert_eq!(
+        foam.contacts.len(),
+        3 * foam.len(),
+        "{label}: six contacts per bubble"
+    );
     for &fc in &foam.contacts.force {
         assert!(
             ((fc - f) / f).abs() < 1e-4,
@@ -107,7 +111,10 @@ fn perturbed_lattice_relaxes_to_the_analytic_solution() {
         foam.set_positions(&moved);
         let report = relax(&mut foam, &params);
         assert!(report.converged, "Δφ = {dphi}: {}", report.stop);
-        assert!(report.iterations > 0, "a perturbed lattice is not in equilibrium");
+        assert!(
+            report.iterations > 0,
+            "a perturbed lattice is not in equilibrium"
+        );
         assert_analytic(&foam, dphi, eps_mw, "perturbed");
     }
 }

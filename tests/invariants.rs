@@ -57,14 +57,22 @@ fn assert_same_foam(a: &Foam, b: &Foam, what: &str) {
 }
 
 fn rebuild(foam: &Foam, positions: Vec<Vec2>, radii: Vec<f64>) -> Foam {
-    Foam::new(*foam.periodic_box(), Bubbles::new(positions, radii).unwrap()).unwrap()
+    Foam::new(
+        *foam.periodic_box(),
+        Bubbles::new(positions, radii).unwrap(),
+    )
+    .unwrap()
 }
 
 #[test]
 fn converged_foam_satisfies_action_reaction_and_force_balance() {
     let foam = compress(start());
     let c = check(&foam);
-    assert!(c.passes(&params().tolerances), "{:?}", c.failure(&params().tolerances));
+    assert!(
+        c.passes(&params().tolerances),
+        "{:?}",
+        c.failure(&params().tolerances)
+    );
     assert!(c.net_force.value < 1e-9);
     assert!(foam.contacts.len() > 60, "the foam must be jammed");
     // Action–reaction: the total force vanishes, and eq. (10) holds on both ends with the
@@ -77,11 +85,15 @@ fn converged_foam_satisfies_action_reaction_and_force_balance() {
         for s in cs.slots_of(b) {
             let sum: f64 = cs
                 .slots_of(b)
-                .map(|t| cs.force[cs.slot_contact(t)] * g_between(cs.slot_direction(s), cs.slot_direction(t)))
+                .map(|t| {
+                    cs.force[cs.slot_contact(t)]
+                        * g_between(cs.slot_direction(s), cs.slot_direction(t))
+                })
                 .sum();
             let c = cs.slot_contact(s);
             let p = cs.slot_partner(s);
-            let x = -r[b] * sum / (2.0 * PI) - quadratic_coefficient(r[b], r[p]) * cs.force[c].powi(2);
+            let x =
+                -r[b] * sum / (2.0 * PI) - quadratic_coefficient(r[b], r[p]) * cs.force[c].powi(2);
             assert!((x - cs.slot_deformation(s)).abs() < 1e-12);
         }
     }
@@ -96,7 +108,8 @@ fn translation_across_the_edge_changes_nothing() {
     let moved: Vec<Vec2> = s.positions().iter().map(|p| bx.wrap(*p + t)).collect();
     let translated = compress(rebuild(&s, moved, s.radii().to_vec()));
     assert!(
-        (0..translated.contacts.len()).any(|c| translated.contacts.shift[c] != mwfoam::math::IVec2::ZERO),
+        (0..translated.contacts.len())
+            .any(|c| translated.contacts.shift[c] != mwfoam::math::IVec2::ZERO),
         "some contacts must cross the box edge"
     );
     assert_same_foam(&reference, &translated, "translated");
@@ -124,7 +137,11 @@ fn a_supercell_of_periodic_images_is_the_same_foam() {
     let bx = *foam.periodic_box();
     let big = PeriodicBox::new(2.0 * bx.lx(), bx.ly()).unwrap();
     let mut pos: Vec<Vec2> = foam.positions().iter().map(|p| bx.wrap(*p)).collect();
-    pos.extend(foam.positions().iter().map(|p| bx.wrap(*p) + Vec2::new(bx.lx(), 0.0)));
+    pos.extend(
+        foam.positions()
+            .iter()
+            .map(|p| bx.wrap(*p) + Vec2::new(bx.lx(), 0.0)),
+    );
     let mut rad = foam.radii().to_vec();
     rad.extend_from_slice(foam.radii());
     let mut super_foam = Foam::new(big, Bubbles::new(pos, rad).unwrap()).unwrap();
@@ -145,6 +162,11 @@ fn the_same_input_gives_the_same_bits() {
     let a = compress(start());
     let b = compress(start());
     assert_eq!(a, b);
-    let bits = |f: &Foam| f.positions().iter().map(|p| (p.x.to_bits(), p.y.to_bits())).collect::<Vec<_>>();
+    let bits = |f: &Foam| {
+        f.positions()
+            .iter()
+            .map(|p| (p.x.to_bits(), p.y.to_bits()))
+            .collect::<Vec<_>>()
+    };
     assert_eq!(bits(&a), bits(&b));
 }

@@ -63,7 +63,10 @@ impl ForceState {
             let mut k = 0;
             for p in self.list.pairs() {
                 let (i, j) = (p.i as usize, p.j as usize);
-                let d2 = self.bx.displacement(pos[i], pos[j], p.shift).length_squared();
+                let d2 = self
+                    .bx
+                    .displacement(pos[i], pos[j], p.shift)
+                    .length_squared();
                 let reach = self.radii[i] + self.radii[j] + bulge[i] + bulge[j] + CANDIDATE_SKIN;
                 if d2 >= reach * reach {
                     continue;
@@ -335,7 +338,11 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         // FIRE: mix the velocity towards the force while the power is positive.
         let power: Real = net.iter().zip(&velocity).map(|(f, v)| f.dot(*v)).sum();
         if power > 0.0 {
-            let v_norm = velocity.iter().map(|v| v.length_squared()).sum::<Real>().sqrt();
+            let v_norm = velocity
+                .iter()
+                .map(|v| v.length_squared())
+                .sum::<Real>()
+                .sqrt();
             let f_norm = net.iter().map(|f| f.length_squared()).sum::<Real>().sqrt();
             for (v, f) in velocity.iter_mut().zip(&net) {
                 *v = (1.0 - alpha) * *v + alpha * v_norm / f_norm * *f;

@@ -128,8 +128,12 @@ impl ForceSolver {
             // sine and cosine from the dot and cross products of the unit vectors. The block
             // is symmetric (g is even), so each pair is evaluated once.
             self.angle.clear();
-            self.angle
-                .extend(slots.clone().map(|s| cs.slot_direction(s)).map(|u| u.y.atan2(u.x)));
+            self.angle.extend(
+                slots
+                    .clone()
+                    .map(|s| cs.slot_direction(s))
+                    .map(|u| u.y.atan2(u.x)),
+            );
             self.block.resize(start + deg * deg, 0.0);
             let blk = &mut self.block[start..];
             for a in 0..deg {
