@@ -217,12 +217,10 @@ impl ForceSolver {
         let mut stats = ForceSolveStats::default();
         let mut af = std::mem::take(&mut self.af);
         let mut suspect: Option<usize> = None;
-        let mut af_current = false;
+        // A·F is computed once here; every later iteration takes it from the accepted trial
+        // of the line search.
+        self.apply_a(cs, &f, &mut af);
         let result = loop {
-            if !af_current {
-                self.apply_a(cs, &f, &mut af);
-            }
-            af_current = false;
             let mut kkt: Real = 0.0;
             let mut proj_norm: Real = 0.0;
             for c in 0..m {
@@ -296,7 +294,6 @@ impl ForceSolver {
             f.copy_from_slice(&self.trial);
             // The line search's last A·trial is A·F for the next iteration.
             std::mem::swap(&mut af, &mut self.trial_af);
-            af_current = true;
             // Past the single-contact turning point on some contact: no solution (eq. 7).
             if let Some(c) = (0..m).find(|&c| 2.0 * self.q[c] * f[c] >= self.diag_a[c]) {
                 break Err(ForceSolveFailure::ValidityExceeded { contact: c });
