@@ -1,9 +1,10 @@
 //! Regressions found by the fuzz targets in `fuzz/` (and the property tests), minimised and
 //! written as ordinary tests. Each names the target that found it.
 //!
-//! Tests marked `#[ignore = "bug: ..."]` reproduce a bug that is reported but not yet fixed
-//! in the library (run them with `cargo test --test fuzz_regressions -- --ignored`); remove
-//! the `ignore` with the fix. The others pin down behaviour the fuzzers checked.
+//! Sections 1–3 (coincidence grid, wrap, huge stored force) were fixed in commit 5b4e8d5 and
+//! run in the suite; the comments say what the bug was. Tests still marked
+//! `#[ignore = "bug: ..."]` reproduce a bug that is reported but not yet fixed (run them with
+//! `cargo test --test fuzz_regressions -- --ignored`); remove the `ignore` with the fix.
 
 use mwfoam::io::{read_state, read_text, read_xyz, IoError, Loaded};
 use mwfoam::math::Real;
@@ -67,7 +68,7 @@ fn assert_sane(path: &Path, r: &Result<Loaded, IoError>) {
 // then computes `cx + dx` and overflows ("attempt to add with overflow", io/mod.rs:616) in
 // any build with overflow checks (the dev/test profile, the fuzz build); in release it wraps
 // silently. A box of 1e12 R0 with a bubble 1e10 R0 from the origin is enough, in any of the
-// three formats.
+// three formats. (Fixed in 5b4e8d5.)
 // ---------------------------------------------------------------------------------------
 
 #[test]
@@ -122,7 +123,7 @@ fn large_box_below_the_overflow_still_reads_and_finds_coincident_centres() {
 // the box, which the solver's grid then handles with saturated image shifts. (The property
 // tests found the same wrap returning small negative values near far lattice lines and for
 // negative subnormals: tests/properties.rs.) Either wrapping exactly (`rem_euclid`) or
-// refusing coordinates too far from the box to wrap would do.
+// refusing coordinates too far from the box to wrap would do. (Fixed in 5b4e8d5.)
 // ---------------------------------------------------------------------------------------
 
 #[test]
@@ -163,12 +164,12 @@ fn negative_subnormal_coordinate_is_wrapped_into_the_box() {
 }
 
 /// A foam read with a coordinate far outside the box must still relax without a panic or a
-/// NaN (today the reader leaves the bubble at y = −128; the solver copes).
+/// NaN (before 5b4e8d5 the reader left the bubble at y = −128 and the solver coped).
 #[test]
 fn foam_with_a_far_coordinate_relaxes_without_panic() {
     let s = Scratch::new("far-relax");
     let p = s.file("far.txt", "1 1 1\n5 1028874795239854924 1\n5 8 1\n");
-    let mut foam = read_text(&p, 10.0, 10.0).expect("accepted today").foam;
+    let mut foam = read_text(&p, 10.0, 10.0).expect("accepted").foam;
     let r = relax(&mut foam, &SolverParams::default());
     assert!(r.max_net_force.is_finite(), "{r:?}");
     assert!(foam.positions().iter().all(|q| q.is_finite()));
@@ -227,14 +228,13 @@ fn state_with_contact(s: &Scratch, name: &str, detail: &str) -> PathBuf {
 }
 
 /// A contact force of 1e300 is finite and accepted by the reader; relaxing from it must
-/// report, not panic. Today it runs the machine out of memory (23.8 GB, then the OOM
-/// killer): fire::relax takes the bulge bound 0.1 R F from the stored force as the
+/// report, not panic. Before 5b4e8d5 it ran the machine out of memory (23.8 GB, then the
+/// OOM killer): fire::relax takes the bulge bound 0.1 R F from the stored force as the
 /// candidate margin, the cell grid falls back to brute force (fewer than 3 cells), and
 /// `brute_force_pairs` visits ceil(cutoff / L) = i32::MAX images per axis, every one
 /// within the (infinite when squared) cutoff, and pushes them all. Any stored force whose
-/// bulge exceeds a few box lengths (F ≳ 1e4 in a 10 × 10 box) blows up the same way.
-/// DANGER: run only under a memory limit, e.g.
-/// `(ulimit -v 4000000; cargo test --test fuzz_regressions -- --ignored relax_from)`.
+/// bulge exceeds a few box lengths (F ≳ 1e4 in a 10 × 10 box) blew up the same way. Now the
+/// starting forces are capped at the eq. (7) turning force.
 #[test]
 fn relax_from_a_huge_stored_force_does_not_panic() {
     let s = Scratch::new("hugeforce");
