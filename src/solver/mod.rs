@@ -251,10 +251,10 @@ pub fn relax(foam: &mut Foam, params: &SolverParams) -> SolveReport {
     }
 }
 
-/// Starting forces are only a warm start: a non-finite or negative one becomes 0, and one
-/// above the single-contact turning force of eq. (7) (no Morse–Witten state has more) is
-/// capped there, so that a corrupt input cannot blow up the bulge bound and with it the
-/// neighbour search.
+/// Starting forces are only a warm start: a non-finite one becomes 0, and one above the
+/// single-contact turning force of eq. (7) (no Morse–Witten state has more) is capped there
+/// (negative ones are kept: the paper's scheme carries them between iterations), so that a
+/// corrupt input cannot blow up the bulge bound and with it the neighbour search.
 fn sanitise_starting_forces(foam: &mut Foam) {
     let radii = foam.radii().to_vec();
     let cs = &mut foam.contacts;
@@ -264,7 +264,7 @@ fn sanitise_starting_forces(foam: &mut Foam) {
             .min(crate::morse_witten::single_contact_turning_force(rj, ri));
         let f = cs.force[c];
         cs.force[c] = if f.is_finite() {
-            f.clamp(0.0, cap)
+            f.min(cap)
         } else {
             0.0
         };
