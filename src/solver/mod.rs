@@ -263,11 +263,7 @@ fn sanitise_starting_forces(foam: &mut Foam) {
         let cap = crate::morse_witten::single_contact_turning_force(ri, rj)
             .min(crate::morse_witten::single_contact_turning_force(rj, ri));
         let f = cs.force[c];
-        cs.force[c] = if f.is_finite() {
-            f.min(cap)
-        } else {
-            0.0
-        };
+        cs.force[c] = if f.is_finite() { f.min(cap) } else { 0.0 };
     }
 }
 
