@@ -39,6 +39,24 @@ pub fn g_between(u: Vec2, v: Vec2) -> Real {
     (PI - t) * sin_abs - 0.5 * cos - 1.0
 }
 
+/// dg/dθ of eq. (2) at θ = angle(u) − angle(v) (wrapped to (−π, π]), from the dot and cross
+/// products: g'(θ) = sgn θ (π − |θ|) cos θ − ½ sin θ. g has a kink at θ = 0 (g'(0±) = ±π),
+/// where this returns 0; the slots of one bubble never sit at the same angle.
+#[inline]
+pub fn g_derivative_between(u: Vec2, v: Vec2) -> Real {
+    let cos = u.dot(v);
+    let sin = v.perp_dot(u);
+    let t = sin.abs().atan2(cos);
+    let sign = if sin > 0.0 {
+        1.0
+    } else if sin < 0.0 {
+        -1.0
+    } else {
+        0.0
+    };
+    sign * (PI - t) * cos - 0.5 * sin
+}
+
 /// The deformation δR_i(θ) of eq. (2), superposed over a bubble's contacts: each contact
 /// given as (unit direction from the centre towards the contact, force F_ik).
 pub fn delta_r(
@@ -128,6 +146,23 @@ mod tests {
         assert!(integrate(g).abs() < 1e-12);
         assert!(integrate(|t| g(t) * t.cos()).abs() < 1e-12);
         assert!(integrate(|t| g(t) * t.sin()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn g_derivative_matches_finite_differences() {
+        let dir = |t: Real| Vec2::new(t.cos(), t.sin());
+        for k in 0..200 {
+            let a = -3.1 + 6.2 * k as Real / 199.0;
+            let b = 0.37 * k as Real;
+            let theta = a; // angle(u) − angle(v) with u at b + a, v at b
+            if theta.abs() < 1e-3 {
+                continue;
+            }
+            let h = 1e-6;
+            let fd = (g(theta + h) - g(theta - h)) / (2.0 * h);
+            let exact = g_derivative_between(dir(b + a), dir(b));
+            assert!((fd - exact).abs() < 1e-7, "θ = {theta}: {exact} vs {fd}");
+        }
     }
 
     #[test]

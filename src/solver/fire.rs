@@ -17,8 +17,17 @@
 //! of a lagged map, and the true validity limit (the Hessian losing definiteness) is
 //! detected and reported; the fixed step b of eq. (16) becomes FIRE's adaptive inertial
 //! step, whose iteration count grows far more slowly with N and near jamming.
+//!
+//! The `newton` scheme (the default) runs the same loop and, before a FIRE step, tries a
+//! Newton step on the current contact network ([`super::newton`]): accepted if it shrinks
+//! |N|₂ by at least a fifth, within a trust region (no bubble moves more than 0.01 R0, and not
+//! past the first new contact). In a jammed foam whose network the compression step did not
+//! change, two to four Newton steps replace hundreds of FIRE steps; where Newton fails (a
+//! rearrangement under way, a barely jammed foam with floppy bubbles), it is tried again only
+//! after FIRE has reduced the largest net force tenfold.
 
 use super::forces::{ForceSolveFailure, ForceSolveSettings, ForceSolver};
+use super::newton::NewtonStep;
 use super::{SchemeOutcome, SolverParams, StopReason};
 use crate::contacts::ContactStore;
 use crate::foam::Foam;
@@ -258,7 +267,87 @@ fn write_back(foam: &mut Foam, pos: &[Vec2], cand: &ContactStore) {
     foam.contacts = contacts;
 }
 
-pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
+/// Shift μ of the first Newton step (γ/R0, the scale of a contact stiffness is ~1): a
+/// backward-Euler step of size 100 of the overdamped motion.
+const NEWTON_MU_START: Real = 1e-2;
+/// Smallest shift: keeps rattlers and the global translation regular.
+const NEWTON_MU_MIN: Real = 1e-10;
+/// A shift above this means Newton is not getting anywhere: the try has failed.
+const NEWTON_MU_MAX: Real = 1e2;
+/// Largest displacement of one bubble in one Newton step (R0).
+const NEWTON_MAX_DISPLACEMENT: Real = 0.01;
+/// A Newton step must shrink the residual |N|₂ at least by this factor (a working Newton
+/// step does far better; a step that barely helps is FIRE's job).
+const NEWTON_MIN_PROGRESS: Real = 0.8;
+/// After a failed Newton step, the next is tried once FIRE has reduced the largest net
+/// force by this factor: at most a few tries per decade of net force, so a foam Newton cannot
+/// help (rearranging, or barely jammed) costs little more than FIRE alone.
+const NEWTON_RETRY_DROP: Real = 0.1;
+
+/// Driver state of the Newton steps (pseudo-transient continuation, [`super::newton`]).
+struct NewtonDriver {
+    step: NewtonStep,
+    mu: Real,
+    /// Largest net force when Newton last failed (∞ before any failure).
+    failed_at: Real,
+}
+
+impl NewtonDriver {
+    /// Try one Newton step from `pos`: on success `pos` and `cand` advance and the number of
+    /// force evaluations is returned as `Ok`; on failure nothing moves and the evaluations
+    /// spent are returned as `Err`.
+    fn try_step(
+        &mut self,
+        state: &mut ForceState,
+        pos: &mut Vec<Vec2>,
+        cand: &mut ContactStore,
+        net: &[Vec2],
+    ) -> Result<usize, usize> {
+        let merit0: Real = net.iter().map(|f| f.length_squared()).sum::<Real>().sqrt();
+        let mut evaluations = 0;
+        let mut trial_net = Vec::with_capacity(net.len());
+        while self.mu <= NEWTON_MU_MAX {
+            let Some(direction) = self.step.direction(cand, &state.radii, net, self.mu) else {
+                self.mu *= 10.0;
+                continue;
+            };
+            let dx = direction.dx;
+            // A trust region: no bubble moves further than NEWTON_MAX_DISPLACEMENT, and
+            // the step ends where the first new contact would form (beyond it the frozen
+            // network is wrong; the next step sees the contact).
+            let largest = dx.iter().map(|d| d.length()).fold(0.0, Real::max);
+            let touch = direction.first_touch;
+            let mut alpha = touch.min(1.0).min(NEWTON_MAX_DISPLACEMENT / largest);
+            for _ in 0..3 {
+                let trial: Vec<Vec2> = pos.iter().zip(&dx).map(|(p, d)| *p + alpha * *d).collect();
+                evaluations += 1;
+                if let Ok(next) = state.evaluate(&trial, cand) {
+                    net_forces(&next, net.len(), &mut trial_net);
+                    let merit1: Real = trial_net
+                        .iter()
+                        .map(|f| f.length_squared())
+                        .sum::<Real>()
+                        .sqrt();
+                    if merit1 <= NEWTON_MIN_PROGRESS * merit0 {
+                        // μ shrinks at least tenfold per success (switched evolution relaxation would
+                        // shrink it with the residual only, far too slowly near jamming).
+                        self.mu = (self.mu * (merit1 / merit0).min(0.1)).max(NEWTON_MU_MIN);
+                        *pos = trial;
+                        *cand = next;
+                        return Ok(evaluations);
+                    }
+                }
+                alpha *= 0.5;
+            }
+            self.mu *= 10.0;
+        }
+        self.mu = NEWTON_MU_START;
+        self.failed_at = net.iter().map(|f| f.length()).fold(0.0, Real::max);
+        Err(evaluations)
+    }
+}
+
+pub(crate) fn relax(foam: &mut Foam, params: &SolverParams, newton: bool) -> SchemeOutcome {
     let n = foam.len();
     let fp = params.fire;
     let mut state = ForceState {
@@ -299,6 +388,11 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
     let mut trial = pos.clone();
     let mut failures_in_a_row = 0usize;
     let mut last_failure: Option<Box<(ContactStore, ForceSolveFailure)>> = None;
+    let mut newton = newton.then(|| NewtonDriver {
+        step: NewtonStep::default(),
+        mu: NEWTON_MU_START,
+        failed_at: Real::INFINITY,
+    });
     while outcome.iterations < params.max_iterations {
         net_forces(&cand, n, &mut net);
         let fmax = net.iter().map(|f| f.length()).fold(0.0, Real::max);
@@ -334,6 +428,19 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         }
         // A force error δF ≈ 2 × residual per contact must stay far below the net force.
         state.settings.tolerance = (1e-3 * fmax).clamp(tight, 1e-6);
+        if let Some(driver) = newton.as_mut() {
+            if fmax <= NEWTON_RETRY_DROP * driver.failed_at {
+                let before = cand.clone();
+                let result = driver.try_step(&mut state, &mut pos, &mut cand, &net);
+                let (Ok(evaluations) | Err(evaluations)) = result;
+                outcome.iterations += evaluations;
+                if result.is_ok() {
+                    outcome.contact_changes += active_changes(&before, &cand);
+                    velocity.fill(Vec2::ZERO);
+                    continue;
+                }
+            }
+        }
         outcome.iterations += 1;
         // FIRE: mix the velocity towards the force while the power is positive.
         let power: Real = net.iter().zip(&velocity).map(|(f, v)| f.dot(*v)).sum();

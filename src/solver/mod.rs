@@ -14,6 +14,7 @@
 
 pub mod fire;
 pub mod forces;
+mod newton;
 pub mod paper;
 
 use crate::equilibrium::{EquilibriumCheck, Tolerances};
@@ -28,18 +29,23 @@ use std::str::FromStr;
 pub enum Scheme {
     /// The paper's fixed-step iteration (section 4), read literally.
     Paper,
-    /// Exact contact forces at fixed centres + FIRE on the centres (default).
-    #[default]
+    /// Exact contact forces at fixed centres + FIRE on the centres.
     Fire,
+    /// As [`Scheme::Fire`], with Newton steps on the current contact network
+    /// ([`newton`]) wherever they reduce the net force; FIRE only where they do not
+    /// (default).
+    #[default]
+    Newton,
 }
 
 impl Scheme {
-    pub const ALL: [Scheme; 2] = [Scheme::Paper, Scheme::Fire];
+    pub const ALL: [Scheme; 3] = [Scheme::Paper, Scheme::Fire, Scheme::Newton];
 
     pub fn name(self) -> &'static str {
         match self {
             Scheme::Paper => "paper",
             Scheme::Fire => "fire",
+            Scheme::Newton => "newton",
         }
     }
 }
@@ -56,7 +62,7 @@ impl FromStr for Scheme {
         Scheme::ALL
             .into_iter()
             .find(|k| k.name() == s)
-            .ok_or_else(|| format!("unknown scheme '{s}' (choose paper or fire)"))
+            .ok_or_else(|| format!("unknown scheme '{s}' (choose paper, fire or newton)"))
     }
 }
 
@@ -134,7 +140,7 @@ pub struct SolverParams {
 impl Default for SolverParams {
     fn default() -> Self {
         Self {
-            scheme: Scheme::Fire,
+            scheme: Scheme::Newton,
             tolerances: Tolerances::default(),
             max_iterations: 200_000,
             skin: 0.3,
@@ -224,7 +230,8 @@ pub fn relax(foam: &mut Foam, params: &SolverParams) -> SolveReport {
     sanitise_starting_forces(foam);
     let start = contact_keys(foam);
     let mut outcome = match params.scheme {
-        Scheme::Fire => fire::relax(foam, params),
+        Scheme::Fire => fire::relax(foam, params, false),
+        Scheme::Newton => fire::relax(foam, params, true),
         Scheme::Paper => paper::relax(foam, params),
     };
     let end = contact_keys(foam);
