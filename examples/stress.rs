@@ -391,7 +391,7 @@ pub fn case_phi_down(
         }
         let t = Instant::now();
         let steps = compress(&mut foam, phis, &params, problems, verbose);
-        let last_ok = steps.iter().filter(|s| s.report.converged).last();
+        let last_ok = steps.iter().rfind(|s| s.report.converged);
         let last = steps.last().expect("at least one step");
         let outcome = if last.report.converged && (last.phi - phi_end).abs() < 1e-9 {
             format!(
