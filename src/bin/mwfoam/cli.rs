@@ -29,9 +29,18 @@ Typical session:
 On a cluster: run `mwfoam ensemble ... --shard I/N -o part_I` as array job I of N, then
 `mwfoam merge part_* -o all`.
 
-Logs and progress go to stderr, data to files. On an error the exit code is non-zero
+Logs and progress go to stderr, data to files (each written atomically: a file is either
+the old one or the new one, never half written). On an error the exit code is non-zero
 (1: bad input or failed run; 2: bad command line or not implemented yet) and stderr carries
-one line naming the problem.";
+one line naming the problem.
+
+Interrupting: `sweep`, `ensemble` and `demo` stop cleanly on SIGINT (Ctrl-C) or SIGTERM and
+at their --max-walltime: the step in progress finishes (an ensemble member in progress is
+abandoned), no new work starts, stderr says what is finished and how to resume, and the exit
+code is 130 (SIGINT), 143 (SIGTERM) or 124 (--max-walltime). A second signal ends the process
+at once. Rerunning the same command into the same -o DIR resumes where it stopped, to results
+byte-identical to an uninterrupted run (except wall-time columns). `relax` is a single solve:
+a signal ends it at once and writes nothing.";
 
 #[derive(Debug, Parser)]
 #[command(
@@ -140,6 +149,16 @@ pub struct InputArgs {
     pub box_sides: Option<Vec<f64>>,
 }
 
+/// When a long run stops by itself (shared by `sweep` and `ensemble`).
+#[derive(Debug, Clone, Args)]
+pub struct StopArgs {
+    /// Start no new step (sweep) or member (ensemble) after this wall time: seconds (`90`,
+    /// `1.5`) or with units (`90s`, `30m`, `2h`, `1h30m`). The run then stops as on SIGINT,
+    /// with exit code 124; rerun the same command to resume. Results do not depend on it.
+    #[arg(long, value_name = "TIME", value_parser = crate::util::parse_duration)]
+    pub max_walltime: Option<std::time::Duration>,
+}
+
 #[derive(Debug, Args)]
 #[command(
     about = "Generate a random overlap-free polydisperse foam (extended XYZ)",
@@ -205,7 +224,8 @@ solver parameters, the seed (if the input records one) and this command line. A 
 be read back by relax and sweep.
 
 Not converging is a result, not an error: the file says why (reason), and the exit code is 0.
-Bad input exits with 1 and one line naming the file, line and value.
+Bad input exits with 1 and one line naming the file, line and value. The relaxation is one
+solve: SIGINT or SIGTERM ends it at once and no output is written (nothing to resume).
 
 {UNITS}
 
@@ -241,14 +261,27 @@ Writes into DIR (created if needed), each file atomically:
                        then z_isostatic, n_rattlers, stop, reason (rewritten after every
                        step, so it is always complete on disk)
   state_<phi>.json     the JSON state of every step (phi with 4 decimals)
-  sweep.json           the settings, seed and command line of the run
+  sweep.json           the settings, input fingerprint, seed and command line of the run
 Progress: one line per step on stderr. A step that does not converge is recorded (converged =
-false, stop, reason) and the sweep goes on from the state it reached.
+false, stop, reason) and the sweep goes on from the state it reached. Every step starts
+from the state exactly as written in its state_<phi>.json.
+
+Interrupting and resuming: on SIGINT (Ctrl-C), SIGTERM or at --max-walltime the step in
+progress finishes and is written, no new step starts, stderr names the last finished φ and
+the command to resume, and the exit code is 130 (SIGINT), 143 (SIGTERM) or 124
+(--max-walltime); a second signal ends the process at once (files already written stay
+whole). A step is finished when its row is in sweep.csv (its state is written before the
+row). Rerunning the same command into the same DIR skips the finished steps and goes on from
+the last finished state; sweep.csv and the states then equal, byte for byte, those of an
+uninterrupted run, except the wall_s column (a timing). --threads and --max-walltime may
+differ between the runs; other settings (grid, solver options, input file contents) must
+agree, otherwise the rerun is refused.
 
 {UNITS}
 
-Example:
-  mwfoam sweep start.xyz --from 0.18 --to 0.12 --step 0.001 -o sweep_out")
+Examples:
+  mwfoam sweep start.xyz --from 0.18 --to 0.12 --step 0.001 -o sweep_out
+  mwfoam sweep start.xyz --max-walltime 2h -o sweep_out     (again to go on)")
 )]
 pub struct SweepArgs {
     #[command(flatten)]
@@ -264,7 +297,9 @@ pub struct SweepArgs {
     pub step: f64,
     #[command(flatten)]
     pub solve: SolveArgs,
-    /// Output directory.
+    #[command(flatten)]
+    pub stop: StopArgs,
+    /// Output directory (a rerun into it with the same settings resumes).
     #[arg(short = 'o', long = "output", value_name = "DIR")]
     pub output: PathBuf,
 }
@@ -412,7 +447,14 @@ so a member whose sweep.csv lists every step is complete and is skipped when the
 run again with the same settings; an interrupted member is redone from scratch. The results
 are byte-identical to an uninterrupted run, except the wall_s column of sweep.csv (the only
 non-deterministic field; merged tables leave it out and keep it in wall_times.csv). Running
-again into DIR with different settings is refused.
+again into DIR with different settings is refused (--threads and --max-walltime may differ).
+
+Interrupting: on SIGINT (Ctrl-C), SIGTERM or at --max-walltime no new member starts, the
+members in progress stop at their next step and are abandoned (they are redone from scratch
+on resume; finished members are never touched), stderr says how many members are complete
+and the command to resume, and the exit code is 130 (SIGINT), 143 (SIGTERM) or 124
+(--max-walltime). A second signal ends the process at once (files already written stay
+whole). For a batch job, give --max-walltime somewhat below the job's limit.
 
 Writes into DIR:
   ensemble.json            settings, seed rule, shard, version, command, threads, timing
@@ -428,7 +470,8 @@ With --analyse, also the analysis of `mwfoam analyse` (all members must be prese
 
 Examples:
   mwfoam ensemble --members 64 --n 100 --polydispersity 0.21 --seed 1 --threads 2 -o ens
-  mwfoam ensemble --seed 1 --shard 3/10 -o part_3      (array job 3 of 10, paper defaults)")
+  mwfoam ensemble --seed 1 --shard 3/10 -o part_3      (array job 3 of 10, paper defaults)
+  mwfoam ensemble --seed 1 --max-walltime 23h30m -o ens (again to go on)")
 )]
 pub struct EnsembleArgs {
     /// Number of members M (foams).
@@ -470,8 +513,10 @@ pub struct EnsembleArgs {
     #[command(flatten)]
     pub solve: SolveArgs,
     #[command(flatten)]
+    pub stop: StopArgs,
+    #[command(flatten)]
     pub analysis: AnalysisArgs,
-    /// Output directory.
+    /// Output directory (a rerun into it with the same settings resumes).
     #[arg(short = 'o', long = "output", value_name = "DIR")]
     pub output: PathBuf,
 }
@@ -677,7 +722,8 @@ foams × 100 bubbles, polydispersity (CV of R) 0.21, master seed 1, the paper's 
 0.18 → 0.12 by 0.001, then `mwfoam analyse` of it, then report.md comparing with the paper
 (φc ≈ 0.843 ± 0.003 as packing fraction, ε ∝ Δφ^2.2, Z − Z_c ∝ Δφ^0.52). Members run in
 parallel; results do not depend on the thread count. Rerunning into the same DIR reuses the
-finished members.
+finished members. SIGINT or SIGTERM stops it as it stops `mwfoam ensemble` (exit code 130 or
+143; rerun to resume).
 
 Writes into DIR: the ensemble (ensemble.json, member_<k>/…, see `mwfoam ensemble --help`),
 the analysis:

@@ -6,7 +6,7 @@ use crate::cli::{AnalysisArgs, DemoArgs};
 use crate::ensemble::{run_ensemble, summary_line, EnsembleRequest, EnsembleSettings};
 use crate::merge;
 use crate::sweep::write_json;
-use crate::util::{command_line, ensure_dir, CliError};
+use crate::util::{command_line, ensure_dir, CliError, Stop};
 use mwfoam::io;
 use mwfoam::solver::SolverParams;
 use std::fmt::Write as _;
@@ -52,7 +52,8 @@ pub fn run(a: &DemoArgs) -> Result<(), CliError> {
             },
         }),
     )?;
-    let summary = run_ensemble(&st, None, a.threads, &a.output)?;
+    let stop = Stop::install(None)?;
+    let summary = run_ensemble(&st, None, a.threads, &a.output, &stop)?;
     eprintln!("demo: ensemble: {}", summary_line(&summary));
     let data = merge::load(std::slice::from_ref(&a.output), false)?;
     let o = analyse::write_analysis(&data, &analysis, &a.output)?;

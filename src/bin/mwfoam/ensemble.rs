@@ -15,7 +15,10 @@ use crate::sweep::{
     self, check_state_names, phi_grid, solver_params, state_name, write_json, Step, SweepOutput,
     SWEEP_COLUMNS,
 };
-use crate::util::{command_line, ensure_dir, read_csv, read_json, thread_pool, CliError};
+use crate::util::{
+    command_line, different_settings, ensure_dir, first_difference, read_csv, read_json,
+    resume_hint, thread_pool, CliError, Stop,
+};
 use indicatif::{ProgressBar, ProgressStyle};
 use mwfoam::generate::random_unjammed;
 use mwfoam::io::{self, fmt_real, CsvTable, ParamsRecord, StateRecord};
@@ -200,50 +203,6 @@ impl EnsembleSettings {
     }
 }
 
-/// The first key (in sorted order, recursing into objects) where two settings differ, as
-/// "key = a vs b".
-pub fn first_difference(a: &serde_json::Value, b: &serde_json::Value) -> Option<String> {
-    use serde_json::Value;
-    match (a, b) {
-        (Value::Object(x), Value::Object(y)) => {
-            let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
-            keys.sort();
-            keys.dedup();
-            for k in keys {
-                match (x.get(k), y.get(k)) {
-                    (Some(u), Some(v)) => {
-                        if let Some(d) = first_difference(u, v) {
-                            return Some(if d.starts_with('=') {
-                                format!("{k} {d}")
-                            } else {
-                                format!("{k}.{d}")
-                            });
-                        }
-                    }
-                    (u, v) => return Some(format!("{k} = {} vs {}", short(u), short(v))),
-                }
-            }
-            None
-        }
-        _ if a == b => None,
-        _ => Some(format!("= {} vs {}", short(Some(a)), short(Some(b)))),
-    }
-}
-
-fn short(v: Option<&serde_json::Value>) -> String {
-    match v {
-        None => "(absent)".into(),
-        Some(v) => {
-            let s = v.to_string();
-            if s.chars().count() > 60 {
-                format!("{}…", s.chars().take(60).collect::<String>())
-            } else {
-                s
-            }
-        }
-    }
-}
-
 /// What one member produced.
 #[derive(Debug, Clone)]
 pub struct MemberOutcome {
@@ -278,13 +237,15 @@ pub fn steps_table(steps: &[Step]) -> CsvTable {
 }
 
 /// Generate, compress and sweep member k into `dir/member_<k>/`; `on_step` is called after
-/// every relaxation.
+/// every relaxation. When `stop` fires before a step the member is abandoned
+/// ([`CliError::Stopped`]): it has no sweep.csv, so a rerun redoes it.
 pub fn run_member(
     dir: &Path,
     k: usize,
     st: &EnsembleSettings,
     params: &SolverParams,
     on_step: &(dyn Fn() + Sync),
+    stop: &Stop,
 ) -> Result<MemberOutcome, CliError> {
     let t = Instant::now();
     let seed = member_seed(st.master_seed, k);
@@ -317,9 +278,11 @@ pub fn run_member(
     )?;
     let out = SweepOutput {
         csv: None,
+        done_rows: Vec::new(),
         states_dir: None,
         seed: Some(seed),
         command: command.clone(),
+        stop: Some(stop),
     };
     let compress = sweep::sweep(&mut foam, &st.compress, params, &out, |_, _| {
         on_step();
@@ -508,12 +471,16 @@ pub struct RunSummary {
     pub threads: usize,
 }
 
-/// Run (or resume) the members of `shard` into `dir`.
+/// Run (or resume) the members of `shard` into `dir`. When `stop` fires, no new member
+/// starts, the members in progress are abandoned at their next step, ensemble.json records
+/// the stop, and the result is [`CliError::Stopped`] saying how many members are complete
+/// and how to resume.
 pub fn run_ensemble(
     st: &EnsembleSettings,
     shard: Option<Shard>,
     threads: Option<usize>,
     dir: &Path,
+    stop: &Stop,
 ) -> Result<RunSummary, CliError> {
     let pool = thread_pool(threads)?;
     let params = st.solver_params()?;
@@ -531,11 +498,7 @@ pub fn run_ensemble(
             )));
         }
         if let Some(d) = first_difference(&old["settings"], &settings) {
-            return Err(CliError::Input(format!(
-                "{}: already holds an ensemble made with different settings ({d}, there vs \
-                 now); use another -o DIR or the same settings to resume",
-                dir.display()
-            )));
+            return Err(different_settings(dir, "an ensemble", &d));
         }
     }
     let in_shard: Vec<usize> = (0..st.members)
@@ -548,26 +511,28 @@ pub fn run_ensemble(
         .collect();
     let skipped = in_shard.len() - todo.len();
     let threads_used = pool.current_num_threads();
-    let meta = |done: bool, run: usize, failed: usize, wall: Option<f64>| {
-        serde_json::json!({
-            "schema": ENSEMBLE_SCHEMA,
-            "mwfoam_version": env!("CARGO_PKG_VERSION"),
-            "settings": settings,
-            "shard": shard.map(|s| serde_json::json!({"index": s.index, "count": s.count})),
-            "shard_members": in_shard.len(),
-            "command": command_line(),
-            "reproduce": st.command(),
-            "threads": threads_used,
-            "completed": done,
-            "members_run": run,
-            "members_skipped_complete": skipped,
-            "members_failed": failed,
-            "wall_s": wall,
-            "nondeterministic": "wall_s here and the wall_s column of member_<k>/sweep.csv; \
-                                 everything else a member writes depends only on the settings",
-        })
-    };
-    write_json(&meta_path, &meta(false, 0, 0, None))?;
+    let meta =
+        |done: bool, run: usize, failed: usize, wall: Option<f64>, stopped: Option<String>| {
+            serde_json::json!({
+                "schema": ENSEMBLE_SCHEMA,
+                "mwfoam_version": env!("CARGO_PKG_VERSION"),
+                "settings": settings,
+                "shard": shard.map(|s| serde_json::json!({"index": s.index, "count": s.count})),
+                "shard_members": in_shard.len(),
+                "command": command_line(),
+                "reproduce": st.command(),
+                "threads": threads_used,
+                "completed": done,
+                "members_run": run,
+                "members_skipped_complete": skipped,
+                "members_failed": failed,
+                "wall_s": wall,
+                "stopped": stopped,
+                "nondeterministic": "wall_s here and the wall_s column of member_<k>/sweep.csv; \
+                                     everything else a member writes depends only on the settings",
+            })
+        };
+    write_json(&meta_path, &meta(false, 0, 0, None, None))?;
     let shard_text = shard.map_or(String::new(), |s| {
         format!(
             " (shard {}/{}: {} members)",
@@ -600,11 +565,16 @@ pub fn run_ensemble(
     let results: Vec<(usize, Result<MemberOutcome, CliError>)> = pool.install(|| {
         todo.par_iter()
             .map(|&k| {
-                let r = run_member(dir, k, st, &params, &|| progress.step());
-                progress.member_done(match &r {
-                    Ok(m) => member_line(m),
-                    Err(e) => format!("member {k} FAILED: {e}"),
-                });
+                if let Some(cause) = stop.cause() {
+                    let message = String::new();
+                    return (k, Err(CliError::Stopped { cause, message }));
+                }
+                let r = run_member(dir, k, st, &params, &|| progress.step(), stop);
+                match &r {
+                    Ok(m) => progress.member_done(member_line(m)),
+                    Err(CliError::Stopped { .. }) => {}
+                    Err(e) => progress.member_done(format!("member {k} FAILED: {e}")),
+                }
                 (k, r)
             })
             .collect()
@@ -613,22 +583,49 @@ pub fn run_ensemble(
     let wall = t.elapsed().as_secs_f64();
     let mut run = Vec::new();
     let mut failed = Vec::new();
+    let mut stopped = None;
     for (k, r) in results {
         match r {
             Ok(m) => run.push(m),
+            Err(CliError::Stopped { cause, .. }) => stopped = stopped.or(Some(cause)),
             Err(e) => failed.push((k, e)),
         }
     }
+    let complete = failed.is_empty() && stopped.is_none();
     write_json(
         &meta_path,
-        &meta(failed.is_empty(), run.len(), failed.len(), Some(wall)),
+        &meta(
+            complete,
+            run.len(),
+            failed.len(),
+            Some(wall),
+            stopped.map(|c| c.to_string()),
+        ),
     )?;
-    if let Some((k, e)) = failed.first() {
-        return Err(CliError::Input(format!(
+    let failures = failed.first().map(|(k, e)| {
+        format!(
             "{} of {} members failed (rerun to retry them); first: member {k}: {e}",
             failed.len(),
             todo.len()
-        )));
+        )
+    });
+    if let Some(cause) = stopped {
+        let failures = failures.map_or(String::new(), |f| format!("; {f}"));
+        return Err(CliError::Stopped {
+            cause,
+            message: format!(
+                "{} of {} members complete in {} ({} finished in this run; the members in \
+                 progress were abandoned and are redone from scratch on resume){failures}; {}",
+                skipped + run.len(),
+                in_shard.len(),
+                dir.display(),
+                run.len(),
+                resume_hint(cause)
+            ),
+        });
+    }
+    if let Some(f) = failures {
+        return Err(CliError::Input(f));
     }
     Ok(RunSummary {
         dir: dir.to_path_buf(),
@@ -694,7 +691,8 @@ pub fn run(a: &EnsembleArgs) -> Result<(), CliError> {
             a.shard.unwrap().count
         )));
     }
-    let summary = run_ensemble(&st, a.shard, a.solve.threads, &a.output)?;
+    let stop = Stop::install(a.stop.max_walltime)?;
+    let summary = run_ensemble(&st, a.shard, a.solve.threads, &a.output, &stop)?;
     eprintln!("ensemble: {}", summary_line(&summary));
     if a.analyse {
         analyse_into(&a.output, &a.analysis)?;
@@ -724,15 +722,5 @@ mod tests {
             .flat_map(|m| (0..1000).map(move |k| member_seed(m, k)))
             .collect();
         assert_eq!(seeds.len(), 3000);
-    }
-
-    #[test]
-    fn first_difference_names_the_key() {
-        let a = serde_json::json!({"n": 1, "p": {"x": 1.0, "y": 2}, "z": [1, 2]});
-        let b = serde_json::json!({"n": 1, "p": {"x": 1.5, "y": 2}, "z": [1, 2]});
-        assert_eq!(first_difference(&a, &a), None);
-        assert_eq!(first_difference(&a, &b).unwrap(), "p.x = 1.0 vs 1.5");
-        let c = serde_json::json!({"n": 2});
-        assert!(first_difference(&a, &c).unwrap().starts_with("n = 1 vs 2"));
     }
 }

@@ -5,7 +5,9 @@
 //! Logs and progress go to stderr, data to files (written atomically through `mwfoam::io`).
 //! Errors end the process with a non-zero exit code and one line on stderr naming the
 //! problem: 1 for bad input or a failed run, 2 for a bad command line or a feature that is
-//! not implemented yet.
+//! not implemented yet. A `sweep`, `ensemble` or `demo` stopped cleanly (everything finished
+//! is on disk, a rerun resumes) ends with one line saying what was finished and how to resume,
+//! and exit code 130 (SIGINT), 143 (SIGTERM) or 124 (`--max-walltime`): see [`util::Stop`].
 
 mod analyse;
 mod cli;
@@ -50,7 +52,11 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("mwfoam: error: {}", util::single_line(&e.to_string()));
+            let kind = match e {
+                util::CliError::Stopped { .. } => "",
+                _ => "error: ",
+            };
+            eprintln!("mwfoam: {kind}{}", util::single_line(&e.to_string()));
             ExitCode::from(e.exit_code())
         }
     }

@@ -4,11 +4,10 @@
 use crate::analyse;
 use crate::cli::MergeArgs;
 use crate::ensemble::{
-    first_difference, member_complete, member_dir_name, member_seed, EnsembleSettings,
-    ENSEMBLE_SCHEMA,
+    member_complete, member_dir_name, member_seed, EnsembleSettings, ENSEMBLE_SCHEMA,
 };
 use crate::sweep::{state_name, write_json, SWEEP_COLUMNS};
-use crate::util::{command_line, ensure_dir, read_csv, read_json, CliError};
+use crate::util::{command_line, ensure_dir, first_difference, read_csv, read_json, CliError};
 use mwfoam::io::{self, fmt_real, CsvTable};
 use mwfoam::jamming::SweepPoint;
 use std::path::{Path, PathBuf};

@@ -1,7 +1,11 @@
 //! `mwfoam relax` and `mwfoam sweep`, and the sweep loop the demo shares.
 
 use crate::cli::{InputArgs, RelaxArgs, SolveArgs, SweepArgs};
-use crate::util::{command_line, ensure_dir, print_warnings, thread_pool, xyz_seed, CliError};
+use crate::util::{
+    command_line, different_settings, ensure_dir, first_difference, fnv1a64, print_warnings,
+    read_csv, read_json, reproducible_command_line, resume_hint, thread_pool, xyz_seed, CliError,
+    Stop,
+};
 use mwfoam::analysis::{self, Coordination};
 use mwfoam::foam::Foam;
 use mwfoam::io::{self, fmt_real, CsvTable, ParamsRecord, StateRecord};
@@ -195,20 +199,27 @@ pub fn state_name(phi: f64) -> String {
 }
 
 /// Where a sweep writes: the table (if wanted), the per-step states (if wanted) and what
-/// they record.
+/// they record, and when to stop early.
 pub struct SweepOutput<'a> {
     /// Rewritten after every step when given (so it is always complete on disk).
     pub csv: Option<PathBuf>,
+    /// Rows of the steps finished before (a resumed sweep): the table starts with them.
+    pub done_rows: Vec<Vec<String>>,
     pub states_dir: Option<&'a Path>,
     pub seed: Option<u64>,
     pub command: String,
+    /// Checked before every step: when it fires, no new step starts.
+    pub stop: Option<&'a Stop>,
 }
 
 /// Relax `foam` at every φ of `phis` in turn: each step starts from the previous
-/// equilibrium. After every step the whole table is rewritten (atomically) to `out.csv` when
-/// given, the state is written to `states_dir/state_<phi>.json` when `out.states_dir` is
-/// given, and `on_step` is called with the step and the relaxed foam (its error stops the
-/// sweep).
+/// equilibrium. After every step the state is written to `states_dir/state_<phi>.json` when
+/// `out.states_dir` is given (and the sweep goes on from the state as written, so that a
+/// sweep resumed from that file computes exactly what this one computes next), then the
+/// whole table (`out.done_rows` and the new rows) is rewritten (atomically) to `out.csv`
+/// when given: a row in the table means its step and state are finished. Then `on_step` is
+/// called with the step and the relaxed foam (its error stops the sweep). When `out.stop`
+/// fires before a step, the sweep returns [`CliError::Stopped`] (with an empty message).
 pub fn sweep(
     foam: &mut Foam,
     phis: &[f64],
@@ -217,13 +228,18 @@ pub fn sweep(
     mut on_step: impl FnMut(&Step, &Foam) -> Result<(), CliError>,
 ) -> Result<Vec<Step>, CliError> {
     let mut table = CsvTable::new(&SWEEP_COLUMNS);
+    for r in &out.done_rows {
+        table.push(r);
+    }
     let mut steps = Vec::with_capacity(phis.len());
     for &phi in phis {
-        let step = Step::run(foam, phi, params)?;
-        table.push(&step.csv_row());
-        if let Some(csv) = &out.csv {
-            table.write(csv)?;
+        if let Some(cause) = out.stop.and_then(Stop::cause) {
+            return Err(CliError::Stopped {
+                cause,
+                message: String::new(),
+            });
         }
+        let step = Step::run(foam, phi, params)?;
         if let Some(dir) = out.states_dir {
             let rec = StateRecord::new(
                 foam,
@@ -232,7 +248,13 @@ pub fn sweep(
                 out.seed,
                 Some(out.command.clone()),
             );
-            io::write_state(&dir.join(state_name(phi)), &rec)?;
+            let path = dir.join(state_name(phi));
+            io::write_state(&path, &rec)?;
+            *foam = rec.to_loaded(&path)?.foam;
+        }
+        table.push(&step.csv_row());
+        if let Some(csv) = &out.csv {
+            table.write(csv)?;
         }
         on_step(&step, foam)?;
         steps.push(step);
@@ -240,19 +262,39 @@ pub fn sweep(
     Ok(steps)
 }
 
-/// The settings of a sweep as JSON (for `sweep.json`).
+/// The schema of `sweep.json`.
+pub const SWEEP_SCHEMA: &str = "mwfoam-sweep/1";
+
+/// The keys of `sweep.json` that must agree for a rerun to resume a sweep: everything that
+/// determines its results (the input by the FNV-1a hash of its bytes, not by its path).
+const SWEEP_RESUME_KEYS: [&str; 9] = [
+    "schema",
+    "mwfoam_version",
+    "input_fnv1a64",
+    "seed",
+    "n_bubbles",
+    "phis",
+    "scheme",
+    "parameters",
+    "columns",
+];
+
+/// The settings of a sweep as JSON (for `sweep.json`); `input_bytes` are the input file's.
 pub fn sweep_settings(
     input: &str,
+    input_bytes: &[u8],
     phis: &[f64],
     params: &SolverParams,
     seed: Option<u64>,
     foam: &Foam,
 ) -> serde_json::Value {
     serde_json::json!({
-        "schema": "mwfoam-sweep/1",
+        "schema": SWEEP_SCHEMA,
         "mwfoam_version": env!("CARGO_PKG_VERSION"),
         "command": command_line(),
+        "reproduce": reproducible_command_line(),
         "input": input,
+        "input_fnv1a64": format!("{:016x}", fnv1a64(input_bytes)),
         "seed": seed,
         "n_bubbles": foam.len(),
         "polydispersity_cv": foam.bubbles().polydispersity_cv(),
@@ -264,6 +306,112 @@ pub fn sweep_settings(
         "scheme": params.scheme.name(),
         "parameters": ParamsRecord::from(params),
         "columns": SWEEP_COLUMNS,
+    })
+}
+
+/// Where a rerun of a sweep into the same directory goes on.
+#[derive(Debug, Default)]
+pub struct SweepResume {
+    /// The rows of `sweep.csv` of the finished steps (the first `done_rows.len()` of the grid).
+    pub done_rows: Vec<Vec<String>>,
+    /// The state of the last finished step (None: nothing finished, start from the input).
+    pub last_state: Option<PathBuf>,
+    /// The command the states of the first run recorded (kept, so that every state of the
+    /// sweep records the same command).
+    pub command: Option<String>,
+}
+
+/// What `dir` already holds of the sweep `settings` over `phis`: nothing (a new sweep), or
+/// the finished steps to skip. Refuses a directory holding a sweep with other settings, a
+/// `sweep.csv` without `sweep.json`, or a table that does not fit the grid.
+pub fn sweep_resume_point(
+    dir: &Path,
+    settings: &serde_json::Value,
+    phis: &[f64],
+) -> Result<SweepResume, CliError> {
+    let meta = dir.join("sweep.json");
+    let csv = dir.join("sweep.csv");
+    if !meta.exists() {
+        if csv.exists() {
+            return Err(CliError::Input(format!(
+                "{}: holds a sweep.csv but no sweep.json, so its settings are unknown and it \
+                 cannot be resumed; use another -o DIR (or remove sweep.csv)",
+                dir.display()
+            )));
+        }
+        return Ok(SweepResume::default());
+    }
+    let old = read_json(&meta)?;
+    if old["schema"] != SWEEP_SCHEMA {
+        return Err(CliError::Input(format!(
+            "{}: holds {} (not an {SWEEP_SCHEMA} run); write the sweep into another directory",
+            meta.display(),
+            old["schema"]
+        )));
+    }
+    let pick = |v: &serde_json::Value| -> serde_json::Value {
+        SWEEP_RESUME_KEYS
+            .iter()
+            .filter_map(|k| v.get(*k).map(|x| (k.to_string(), x.clone())))
+            .collect::<serde_json::Map<_, _>>()
+            .into()
+    };
+    if let Some(d) = first_difference(&pick(&old), &pick(settings)) {
+        return Err(different_settings(dir, "a sweep", &d));
+    }
+    let command = old["reproduce"].as_str().map(str::to_string);
+    if !csv.exists() {
+        return Ok(SweepResume {
+            command,
+            ..SweepResume::default()
+        });
+    }
+    let t = read_csv(&csv)?;
+    let misfit = |detail: String| {
+        CliError::Input(format!(
+            "{}: {detail}, so the sweep cannot be resumed from it; use another -o DIR",
+            csv.display()
+        ))
+    };
+    if t.header != SWEEP_COLUMNS {
+        return Err(misfit("the header is not that of a sweep table".into()));
+    }
+    if t.rows.len() > phis.len() {
+        return Err(misfit(format!(
+            "{} rows for a grid of {} steps",
+            t.rows.len(),
+            phis.len()
+        )));
+    }
+    for (k, (r, &p)) in t.rows.iter().zip(phis).enumerate() {
+        if r[0] != fmt_real(p) {
+            return Err(misfit(format!(
+                "row {} is φ = {}, but step {} of the grid is φ = {}",
+                k + 1,
+                r[0],
+                k + 1,
+                fmt_real(p)
+            )));
+        }
+    }
+    let last_state = match t.rows.len() {
+        0 => None,
+        k => {
+            let p = dir.join(state_name(phis[k - 1]));
+            if !p.is_file() {
+                return Err(misfit(format!(
+                    "its last row (φ = {}) has no state file {}",
+                    fmt_real(phis[k - 1]),
+                    p.display()
+                )));
+            }
+            Some(p)
+        }
+    };
+    Ok(SweepResume {
+        done_rows: t.rows,
+        last_state,
+        command,
     })
 }
 
@@ -313,19 +461,35 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
 }
 
 pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
+    let stop = Stop::install(a.stop.max_walltime)?;
     let pool = thread_pool(a.solve.threads)?;
     let phis = phi_grid(a.from, a.to, a.step)?;
     check_state_names(&phis, a.step)?;
+    let input_path = &a.input.input;
     let Input { mut foam, seed } = read_input(&a.input)?;
+    let input_bytes = std::fs::read(input_path)
+        .map_err(|e| CliError::Input(format!("{}: cannot read: {e}", input_path.display())))?;
     let params = solver_params(&a.solve);
     ensure_dir(&a.output)?;
     let mut settings = sweep_settings(
-        &a.input.input.display().to_string(),
+        &input_path.display().to_string(),
+        &input_bytes,
         &phis,
         &params,
         seed,
         &foam,
     );
+    let resume = sweep_resume_point(&a.output, &settings, &phis)?;
+    let done = resume.done_rows.len();
+    if let Some(c) = &resume.command {
+        settings["reproduce"] = c.clone().into();
+    }
+    let command = settings["reproduce"]
+        .as_str()
+        .expect("reproduce is a string")
+        .to_string();
+    settings["resumed_after_steps"] = done.into();
+    settings["completed"] = false.into();
     let settings_path = a.output.join("sweep.json");
     write_json(&settings_path, &settings)?;
     eprintln!(
@@ -339,29 +503,75 @@ pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
         params.tolerances.net_force,
         a.output.display()
     );
+    if let Some(state) = &resume.last_state {
+        let (loaded, _) = io::read_state_record(state)?;
+        print_warnings(&loaded.warnings);
+        foam = loaded.foam;
+        eprintln!(
+            "sweep: resuming: {done} of {} steps already finished in {}; going on from {}",
+            phis.len(),
+            a.output.display(),
+            state.display()
+        );
+    }
     let out = SweepOutput {
         csv: Some(a.output.join("sweep.csv")),
+        done_rows: resume.done_rows,
         states_dir: Some(&a.output),
         seed,
-        command: command_line(),
+        command,
+        stop: Some(&stop),
     };
     let t = Instant::now();
-    let steps = pool
-        .install(|| {
-            sweep(&mut foam, &phis, &params, &out, |s, _| {
-                eprintln!("sweep: {}", s.progress_line());
-                Ok(())
-            })
+    let mut finished = done;
+    let result = pool.install(|| {
+        sweep(&mut foam, &phis[done..], &params, &out, |s, _| {
+            finished += 1;
+            eprintln!("sweep: {}", s.progress_line());
+            Ok(())
         })
-        .map_err(|e| e.in_file(&a.input.input))?;
-    let converged = steps.iter().filter(|s| s.report.converged).count();
+    });
+    let steps = match result {
+        Ok(steps) => steps,
+        Err(CliError::Stopped { cause, .. }) => {
+            settings["stopped"] = cause.to_string().into();
+            settings["finished_steps"] = finished.into();
+            settings["wall_s"] = t.elapsed().as_secs_f64().into();
+            write_json(&settings_path, &settings)?;
+            let last = match finished {
+                0 => "no step is finished yet".to_string(),
+                k => format!(
+                    "sweep.csv and the states up to {} are complete",
+                    state_name(phis[k - 1])
+                ),
+            };
+            return Err(CliError::Stopped {
+                cause,
+                message: format!(
+                    "{finished} of {} steps finished in {} ({last}); {}",
+                    phis.len(),
+                    a.output.display(),
+                    resume_hint(cause)
+                ),
+            });
+        }
+        Err(e) => return Err(e.in_file(input_path)),
+    };
+    let converged = out.done_rows.iter().filter(|r| r[1] == "true").count()
+        + steps.iter().filter(|s| s.report.converged).count();
     settings["completed"] = true.into();
+    settings["finished_steps"] = phis.len().into();
     settings["converged_steps"] = converged.into();
     settings["wall_s"] = t.elapsed().as_secs_f64().into();
     write_json(&settings_path, &settings)?;
+    let skipped = if done > 0 {
+        format!(" ({done} finished before, {} now)", steps.len())
+    } else {
+        String::new()
+    };
     eprintln!(
-        "sweep: done, {converged} of {} steps converged in {:.1} s",
-        steps.len(),
+        "sweep: done, {converged} of {} steps converged{skipped} in {:.1} s",
+        phis.len(),
         t.elapsed().as_secs_f64()
     );
     Ok(())

@@ -1,8 +1,12 @@
-//! Errors, the recorded command line, thread pools and small file helpers.
+//! Errors, the recorded command line, clean stops (signals, wall-time limit), thread pools,
+//! settings comparison and small file helpers.
 
 use mwfoam::io::IoError;
 use std::fmt;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 /// Why a command failed. Displays as one sentence naming the problem.
 #[derive(Debug)]
@@ -13,6 +17,10 @@ pub enum CliError {
     Input(String),
     /// A feature that is accepted on the command line but not implemented yet (exit code 2).
     NotImplemented(String),
+    /// The run stopped cleanly before its end (a signal or `--max-walltime`): everything
+    /// finished is on disk and a rerun resumes. `message` says what was finished and how to
+    /// resume (empty until the command fills it in).
+    Stopped { cause: StopCause, message: String },
 }
 
 impl CliError {
@@ -20,8 +28,172 @@ impl CliError {
         match self {
             CliError::Io(_) | CliError::Input(_) => 1,
             CliError::NotImplemented(_) => 2,
+            CliError::Stopped { cause, .. } => cause.exit_code(),
         }
     }
+}
+
+/// Exit code of a run stopped by SIGINT (128 + 2, as a shell reports a process killed by it).
+pub const EXIT_SIGINT: u8 = 130;
+/// Exit code of a run stopped by SIGTERM (128 + 15).
+pub const EXIT_SIGTERM: u8 = 143;
+/// Exit code of a run stopped by `--max-walltime` (as `timeout(1)` exits).
+pub const EXIT_WALLTIME: u8 = 124;
+
+/// Why a run stopped before its end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopCause {
+    /// SIGINT (Ctrl-C).
+    Interrupt,
+    /// SIGTERM (`kill`, a batch system ending the job).
+    Terminate,
+    /// The `--max-walltime` limit was reached.
+    Walltime(Duration),
+}
+
+impl StopCause {
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            StopCause::Interrupt => EXIT_SIGINT,
+            StopCause::Terminate => EXIT_SIGTERM,
+            StopCause::Walltime(_) => EXIT_WALLTIME,
+        }
+    }
+}
+
+impl fmt::Display for StopCause {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StopCause::Interrupt => f.write_str("stopped by SIGINT"),
+            StopCause::Terminate => f.write_str("stopped by SIGTERM"),
+            StopCause::Walltime(d) => write!(
+                f,
+                "stopped at the --max-walltime limit of {}",
+                fmt_duration(*d)
+            ),
+        }
+    }
+}
+
+/// When to stop starting new work: after SIGINT or SIGTERM, or past a wall-time limit.
+///
+/// [`Stop::install`] registers handlers for SIGINT and SIGTERM: the first signal only sets a
+/// flag that the loops of `sweep` and `ensemble` poll before every step, so the step (and
+/// the atomic writes) in progress finish; a second signal ends the process at once with the
+/// same exit code (files already written stay whole, as every file is written atomically).
+#[derive(Debug, Clone)]
+pub struct Stop {
+    /// The signal number received (0: none).
+    signal: Arc<AtomicUsize>,
+    deadline: Option<(Instant, Duration)>,
+}
+
+impl Stop {
+    /// Never stops (no handlers, no limit).
+    pub fn never() -> Self {
+        Self {
+            signal: Arc::new(AtomicUsize::new(0)),
+            deadline: None,
+        }
+    }
+
+    /// Watch SIGINT and SIGTERM, and the wall-time `limit` from now (if any).
+    pub fn install(limit: Option<Duration>) -> Result<Self, CliError> {
+        use signal_hook::consts::{SIGINT, SIGTERM};
+        let stop = Self {
+            deadline: limit.map(|d| (Instant::now(), d)),
+            ..Self::never()
+        };
+        let armed = Arc::new(AtomicBool::new(false));
+        for sig in [SIGINT, SIGTERM] {
+            // Order matters: the shutdown action runs first, so only a second signal exits.
+            let registered = signal_hook::flag::register_conditional_shutdown(
+                sig,
+                128 + sig,
+                Arc::clone(&armed),
+            )
+            .and_then(|_| signal_hook::flag::register(sig, Arc::clone(&armed)))
+            .and_then(|_| {
+                signal_hook::flag::register_usize(sig, Arc::clone(&stop.signal), sig as usize)
+            });
+            registered.map_err(|e| {
+                CliError::Input(format!("cannot install the handler of signal {sig}: {e}"))
+            })?;
+        }
+        Ok(stop)
+    }
+
+    /// Why the run must stop now, if it must.
+    pub fn cause(&self) -> Option<StopCause> {
+        match self.signal.load(Ordering::SeqCst) {
+            0 => {}
+            s if s == signal_hook::consts::SIGTERM as usize => return Some(StopCause::Terminate),
+            _ => return Some(StopCause::Interrupt),
+        }
+        match self.deadline {
+            Some((start, limit)) if start.elapsed() >= limit => Some(StopCause::Walltime(limit)),
+            _ => None,
+        }
+    }
+}
+
+/// A wall-time limit: seconds as a plain number (`90`, `1.5`), or numbers with units `s`,
+/// `m`, `h`, `d`, also combined (`90s`, `30m`, `2h`, `1h30m`).
+pub fn parse_duration(s: &str) -> Result<Duration, String> {
+    let t = s.trim();
+    let bad = || {
+        format!(
+            "{s:?} is not a duration: give seconds (90, 1.5) or a number with a unit s, m, h              or d (90s, 30m, 2h, 1h30m)"
+        )
+    };
+    if t.is_empty() {
+        return Err(bad());
+    }
+    let mut total = 0.0;
+    let mut rest = t;
+    while !rest.is_empty() {
+        let end = rest
+            .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .unwrap_or(rest.len());
+        let (num, tail) = rest.split_at(end);
+        let v: f64 = num.parse().map_err(|_| bad())?;
+        let unit_end = tail
+            .find(|c: char| c.is_ascii_digit() || c == '.')
+            .unwrap_or(tail.len());
+        let (unit, next) = tail.split_at(unit_end);
+        let scale = match unit.trim() {
+            "" if next.is_empty() && rest.len() == t.len() => 1.0,
+            "s" | "sec" => 1.0,
+            "m" | "min" => 60.0,
+            "h" => 3600.0,
+            "d" => 86400.0,
+            _ => return Err(bad()),
+        };
+        total += v * scale;
+        rest = next;
+    }
+    Duration::try_from_secs_f64(total).map_err(|_| bad())
+}
+
+/// A duration as people write it: `90 s`, `30 min`, `2 h 15 min`.
+pub fn fmt_duration(d: Duration) -> String {
+    let s = d.as_secs_f64();
+    if s < 60.0 {
+        return format!("{} s", (s * 1000.0).round() / 1000.0);
+    }
+    let whole = d.as_secs();
+    let (h, m, sec) = (whole / 3600, (whole % 3600) / 60, whole % 60);
+    let mut parts = Vec::new();
+    if h > 0 {
+        parts.push(format!("{h} h"));
+    }
+    if m > 0 {
+        parts.push(format!("{m} min"));
+    }
+    if sec > 0 {
+        parts.push(format!("{sec} s"));
+    }
+    parts.join(" ")
 }
 
 impl CliError {
@@ -40,6 +212,8 @@ impl fmt::Display for CliError {
             CliError::Io(e) => write!(f, "{e}"),
             CliError::Input(s) => f.write_str(s),
             CliError::NotImplemented(s) => write!(f, "not implemented yet: {s}"),
+            CliError::Stopped { cause, message } if message.is_empty() => write!(f, "{cause}"),
+            CliError::Stopped { cause, message } => write!(f, "{cause}: {message}"),
         }
     }
 }
@@ -72,6 +246,100 @@ pub fn command_line() -> String {
     let mut words = vec!["mwfoam".to_string()];
     words.extend(std::env::args().skip(1).map(|a| shell_quote(&a)));
     words.join(" ")
+}
+
+/// [`command_line`] without the options that do not change any result (`--threads`,
+/// `--max-walltime`): what a state file records as the command that made it, so that a run
+/// resumed with other such options writes the same bytes.
+pub fn reproducible_command_line() -> String {
+    let mut words = vec!["mwfoam".to_string()];
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        if RUN_OPTIONS.contains(&a.as_str()) {
+            args.next();
+            continue;
+        }
+        if RUN_OPTIONS.iter().any(|o| a.starts_with(&format!("{o}="))) {
+            continue;
+        }
+        words.push(shell_quote(&a));
+    }
+    words.join(" ")
+}
+
+/// Options that change how a run is carried out but not what it computes.
+const RUN_OPTIONS: [&str; 2] = ["--threads", "--max-walltime"];
+
+/// The 64-bit FNV-1a hash of `bytes` (a fingerprint of an input file, not a security hash).
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// The first key (in sorted order, recursing into objects) where two settings differ, as
+/// "key = a vs b".
+pub fn first_difference(a: &serde_json::Value, b: &serde_json::Value) -> Option<String> {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            for k in keys {
+                match (x.get(k), y.get(k)) {
+                    (Some(u), Some(v)) => {
+                        if let Some(d) = first_difference(u, v) {
+                            return Some(if d.starts_with('=') {
+                                format!("{k} {d}")
+                            } else {
+                                format!("{k}.{d}")
+                            });
+                        }
+                    }
+                    (u, v) => return Some(format!("{k} = {} vs {}", short(u), short(v))),
+                }
+            }
+            None
+        }
+        _ if a == b => None,
+        _ => Some(format!("= {} vs {}", short(Some(a)), short(Some(b)))),
+    }
+}
+
+fn short(v: Option<&serde_json::Value>) -> String {
+    match v {
+        None => "(absent)".into(),
+        Some(v) => {
+            let s = v.to_string();
+            if s.chars().count() > 60 {
+                format!("{}…", s.chars().take(60).collect::<String>())
+            } else {
+                s
+            }
+        }
+    }
+}
+
+/// The refusal to resume into `dir`, which holds a `what` made with other settings.
+pub fn different_settings(dir: &Path, what: &str, difference: &str) -> CliError {
+    CliError::Input(format!(
+        "{}: already holds {what} made with different settings ({difference}, there vs now); \
+         use another -o DIR, or the same settings to resume",
+        dir.display()
+    ))
+}
+
+/// The sentence a run stopped by `cause` ends with: how to carry on.
+pub fn resume_hint(cause: StopCause) -> String {
+    let limit = match cause {
+        StopCause::Walltime(_) => " (it goes on for another --max-walltime)",
+        _ => "",
+    };
+    format!(
+        "rerun the same command to resume{limit}: {}",
+        command_line()
+    )
 }
 
 fn shell_quote(a: &str) -> String {
@@ -252,5 +520,60 @@ mod tests {
         assert_eq!(back.column("h2"), Some(1));
         assert!(parse_csv("a,b\n1\n", "t").is_err());
         assert!(parse_csv("", "t").is_err());
+    }
+
+    #[test]
+    fn durations_read_with_and_without_units() {
+        let secs = |s: &str| parse_duration(s).unwrap().as_secs_f64();
+        assert_eq!(secs("90"), 90.0);
+        assert_eq!(secs("1.5"), 1.5);
+        assert_eq!(secs("0"), 0.0);
+        assert_eq!(secs("90s"), 90.0);
+        assert_eq!(secs("30m"), 1800.0);
+        assert_eq!(secs("2h"), 7200.0);
+        assert_eq!(secs("1h30m"), 5400.0);
+        assert_eq!(secs("1d"), 86400.0);
+        assert_eq!(secs(" 45 s "), 45.0);
+        for bad in ["", "x", "-5", "5 parsecs", "1h30", "inf", "1e3"] {
+            assert!(parse_duration(bad).is_err(), "{bad:?} was accepted");
+        }
+        assert_eq!(fmt_duration(Duration::from_secs(90)), "1 min 30 s");
+        assert_eq!(fmt_duration(Duration::from_secs(7200)), "2 h");
+        assert_eq!(fmt_duration(Duration::from_millis(1500)), "1.5 s");
+    }
+
+    #[test]
+    fn fnv1a64_matches_the_reference_values() {
+        assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(fnv1a64(b"foobar"), 0x8594_4171_f739_67e8);
+    }
+
+    #[test]
+    fn first_difference_names_the_key() {
+        let a = serde_json::json!({"n": 1, "p": {"x": 1.0, "y": 2}, "z": [1, 2]});
+        let b = serde_json::json!({"n": 1, "p": {"x": 1.5, "y": 2}, "z": [1, 2]});
+        assert_eq!(first_difference(&a, &a), None);
+        assert_eq!(first_difference(&a, &b).unwrap(), "p.x = 1.0 vs 1.5");
+        let c = serde_json::json!({"n": 2});
+        assert!(first_difference(&a, &c).unwrap().starts_with("n = 1 vs 2"));
+    }
+
+    #[test]
+    fn a_stop_without_signal_or_limit_never_fires_and_a_zero_limit_fires_at_once() {
+        assert_eq!(Stop::never().cause(), None);
+        let s = Stop {
+            deadline: Some((Instant::now(), Duration::ZERO)),
+            ..Stop::never()
+        };
+        assert_eq!(s.cause(), Some(StopCause::Walltime(Duration::ZERO)));
+        assert_eq!(s.cause().unwrap().exit_code(), EXIT_WALLTIME);
+        let s = Stop::never();
+        s.signal
+            .store(signal_hook::consts::SIGTERM as usize, Ordering::SeqCst);
+        assert_eq!(s.cause(), Some(StopCause::Terminate));
+        s.signal
+            .store(signal_hook::consts::SIGINT as usize, Ordering::SeqCst);
+        assert_eq!(s.cause(), Some(StopCause::Interrupt));
     }
 }
