@@ -1,10 +1,12 @@
 //! Regressions found by the fuzz targets in `fuzz/` (and the property tests), minimised and
 //! written as ordinary tests. Each names the target that found it.
 //!
-//! Sections 1–3 (coincidence grid, wrap, huge stored force) were fixed in commit 5b4e8d5 and
-//! run in the suite; the comments say what the bug was. Tests still marked
-//! `#[ignore = "bug: ..."]` reproduce a bug that is reported but not yet fixed (run them with
-//! `cargo test --test fuzz_regressions -- --ignored`); remove the `ignore` with the fix.
+//! Sections 1–3 (coincidence grid, wrap, huge stored force) were fixed in commit 5b4e8d5, the
+//! extreme image shift and the null bubble energies (end of section 3) on branch `robust`;
+//! all run in the suite and the comments say what the bug was. A test for a bug that is
+//! reported but not yet fixed is marked `#[ignore = "bug: ..."]` (run them with
+//! `cargo test --test fuzz_regressions -- --ignored`; none at present); remove the `ignore`
+//! with the fix.
 
 use mwfoam::io::{read_state, read_text, read_xyz, IoError, Loaded};
 use mwfoam::math::Real;
@@ -251,36 +253,81 @@ fn relax_from_a_huge_stored_force_does_not_panic() {
     assert!(r.max_net_force.is_finite() || !r.converged, "{r:?}");
 }
 
-/// A stored contact with i > j and shift i32::MIN is accepted; writing the state back
-/// (which flips it to i < j and negates the shift) must not overflow. Today
-/// `StateRecord::new` panics "attempt to negate with overflow" (io/state.rs:338) in builds
-/// with overflow checks; `initial_forces` in solver/fire.rs and `contact_keys` in
-/// solver/mod.rs negate the same way.
+/// A stored contact with i > j and shift i32::MIN used to be accepted, and writing the state
+/// back (which flips it to i < j and negates the shift) panicked "attempt to negate with
+/// overflow" in `StateRecord::new` (io/state.rs) in builds with overflow checks
+/// (`initial_forces` in solver/fire.rs and `contact_keys` in solver/mod.rs negate the same
+/// way). A shift beyond ±2^20 boxes is no contact: the reader now refuses it, naming the
+/// contact and the shift. (fuzz/README.md, bug 4.)
 #[test]
-#[ignore = "bug: StateRecord::new negates shift i32::MIN (reported)"]
-fn writing_a_contact_with_an_extreme_shift_does_not_overflow() {
+fn a_contact_with_an_extreme_shift_is_refused_naming_the_contact() {
     let s = Scratch::new("shift");
+    for (shift, at) in [
+        ("[-2147483648, 0]", "-2147483648, 0"),
+        ("[0, 2147483647]", "0, 2147483647"),
+        ("[1048577, 0]", "1048577, 0"),
+    ] {
+        let p = state_with_contact(
+            &s,
+            "s.json",
+            &format!(
+                r#"{{"i": 1, "j": 0, "shift": {shift}, "force": 0.01, "x_ij": 0, "x_ji": 0}}"#
+            ),
+        );
+        let e = read_state(&p).unwrap_err();
+        assert!(
+            matches!(e, IoError::BadContact { contact: 0, .. }),
+            "{shift}: {e}"
+        );
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with(&p.display().to_string())
+                && msg.contains("contact_details[0]")
+                && msg.contains(&format!("[{at}]"))
+                && msg.contains("1048576"),
+            "{msg}"
+        );
+    }
+    // The largest shift allowed reads, and writes back (flipped to i < j) without overflow.
     let p = state_with_contact(
         &s,
-        "s.json",
-        r#"{"i": 1, "j": 0, "shift": [-2147483648, 0], "force": 0.01, "x_ij": 0, "x_ji": 0}"#,
+        "ok.json",
+        r#"{"i": 1, "j": 0, "shift": [-1048576, 1048576], "force": 0.01, "x_ij": 0, "x_ji": 0}"#,
     );
-    let r = read_state(&p);
-    if let Ok(l) = r {
-        let res = std::panic::catch_unwind(|| {
-            mwfoam::io::StateRecord::new(&l.foam, None, &SolverParams::default(), None, None)
-                .to_json()
-        });
-        assert!(res.is_ok(), "StateRecord::new panicked on shift i32::MIN");
-    }
+    let l = read_state(&p).expect("a shift of 2^20 boxes is still read");
+    let rec = mwfoam::io::StateRecord::new(&l.foam, None, &SolverParams::default(), None, None);
+    assert_eq!(rec.contact_details[0].shift, [1048576, -1048576]);
+    assert_eq!((rec.contact_details[0].i, rec.contact_details[0].j), (0, 1));
+}
+
+/// A contact rebuilt from the `[i, j, F]` list (no contact_details) takes the minimum-image
+/// shift of the centres as written; a centre 1e300 R0 from the box saturates it at i32::MAX.
+/// The reader refuses that too (after wrapping), naming the contact and both bubbles.
+#[test]
+fn a_rebuilt_contact_between_far_centres_is_refused_naming_the_contact() {
+    let s = Scratch::new("farcontact");
+    let p = s.file(
+        "far.json",
+        r#"{"box": [10, 10], "radii": [1, 1], "positions": [[1, 1], [1e300, 1]],
+            "contacts": [[0, 1, 0.01]]}"#,
+    );
+    let e = read_state(&p).unwrap_err();
+    assert!(matches!(e, IoError::BadContact { contact: 0, .. }), "{e}");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("contacts[0]")
+            && msg.contains("image shift")
+            && msg.contains("bubbles 0 and 1"),
+        "{msg}"
+    );
 }
 
 /// Deformations and forces of 1e200 are finite, so accepted; their product, the bubble
-/// energy, is not: the state written back must still read. Today `bubble_energy` is
-/// written as `[null, null]` and `read_state` refuses its own file ("invalid type: null,
-/// expected f64", bubble_energy is a plain `Vec<f64>`, not `nullable`).
+/// energy, is not: `write_state` writes it as `null` (as every non-finite summary number),
+/// and `read_state` used to refuse its own file ("invalid type: null, expected f64":
+/// bubble_energy was a plain `Vec<f64>`). Null energies now read back as NaN (they are
+/// derived numbers, never read into the foam). (fuzz/README.md, bug 5.)
 #[test]
-#[ignore = "bug: write_state writes null bubble energies that read_state refuses (reported)"]
 fn a_state_written_from_huge_accepted_values_reads_back() {
     let s = Scratch::new("energy");
     let p = state_with_contact(
@@ -290,8 +337,73 @@ fn a_state_written_from_huge_accepted_values_reads_back() {
     );
     let l = read_state(&p).expect("finite values are accepted");
     let rec = mwfoam::io::StateRecord::new(&l.foam, None, &SolverParams::default(), None, None);
+    assert!(rec.bubble_energy.iter().all(|e| !e.is_finite()));
     let out = s.0.join("back.json");
     mwfoam::io::write_state(&out, &rec).unwrap();
-    let back = read_state(&out);
-    assert!(back.is_ok(), "{}", back.unwrap_err());
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("\"bubble_energy\": [null, null]"), "{text}");
+    let (back, back_rec) = match mwfoam::io::read_state_record(&out) {
+        Ok(b) => b,
+        Err(e) => panic!("read_state refuses what write_state wrote: {e}"),
+    };
+    assert_eq!(back.foam, l.foam);
+    assert!(back_rec.bubble_energy.len() == 2 && back_rec.bubble_energy.iter().all(|e| e.is_nan()));
+    // Finite energies still read back exactly.
+    let p = state_with_contact(
+        &s,
+        "f.json",
+        r#"{"i": 0, "j": 1, "shift": [0, 0], "force": 0.02, "x_ij": 0.003, "x_ji": 0.004}"#,
+    );
+    let l = read_state(&p).unwrap();
+    let rec = mwfoam::io::StateRecord::new(&l.foam, None, &SolverParams::default(), None, None);
+    mwfoam::io::write_state(&out, &rec).unwrap();
+    let (_, back_rec) = mwfoam::io::read_state_record(&out).unwrap();
+    assert!(rec.bubble_energy.iter().all(|e| e.is_finite() && *e > 0.0));
+    assert_eq!(back_rec.bubble_energy, rec.bubble_energy);
+}
+
+// ---------------------------------------------------------------------------------------
+// 4. The `parse_*` entry points (what the fuzz targets call) are the readers without the
+//    file: same foam, same errors, same byte-order-mark handling.
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn parse_functions_agree_with_the_readers() {
+    let s = Scratch::new("parse");
+    let state = format!(
+        "\u{feff}{{{TWO_BUBBLES}, \"contact_details\": [{{\"i\": 0, \"j\": 1, \"shift\": [0, 0], \
+         \"force\": 0.01, \"x_ij\": 0.001, \"x_ji\": 0.002}}]}}"
+    );
+    let xyz = "2\nLattice=\"10 0 0 0 10 0 0 0 1\" Properties=species:S:1:pos:R:2:radius:R:1\n\
+               B 1 1 1\nB 13.5 5 1\n";
+    let text = "1 1 1\n5 5 1.5\n";
+    let p = s.file("a.json", &state);
+    assert_eq!(
+        mwfoam::io::parse_state(&state, &p).unwrap(),
+        read_state(&p).unwrap()
+    );
+    let p = s.file("a.xyz", xyz);
+    let parsed = mwfoam::io::parse_xyz(xyz, &p).unwrap();
+    assert_eq!(parsed, read_xyz(&p).unwrap());
+    assert_eq!(parsed.wrapped, 1);
+    let p = s.file("a.txt", text);
+    assert_eq!(
+        mwfoam::io::parse_text(text, &p, 10.0, 10.0).unwrap(),
+        read_text(&p, 10.0, 10.0).unwrap()
+    );
+    // The path only names the file: it need not exist, and errors start with it.
+    let nowhere = Path::new("/nonexistent/dir/input.txt");
+    let e = mwfoam::io::parse_text("1 1\n", nowhere, 10.0, 10.0).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("/nonexistent/dir/input.txt, line 1"),
+        "{e}"
+    );
+    let e = mwfoam::io::parse_state("{", nowhere).unwrap_err();
+    assert!(matches!(e, IoError::Truncated { .. }), "{e}");
+    let e = mwfoam::io::parse_xyz("3\n", nowhere).unwrap_err();
+    assert!(
+        e.to_string().starts_with("/nonexistent/dir/input.txt"),
+        "{e}"
+    );
 }

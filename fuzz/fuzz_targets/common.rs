@@ -1,27 +1,17 @@
-//! Shared by the fuzz targets: the readers take paths, so every input goes through a file
-//! of its own in /dev/shm (or the temp dir), and the invariants every reader promises.
+//! Shared by the fuzz targets: the input as text (the readers' `parse_*` entry points take
+//! text and a path that only names the file, so no scratch files), and the invariants every
+//! reader promises.
 
 #![allow(dead_code)]
 
 use mwfoam::foam::Foam;
 use mwfoam::io::{IoError, Loaded};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// A per-process scratch file with the given name suffix.
-pub fn scratch(suffix: &str) -> PathBuf {
-    let dir = if Path::new("/dev/shm").is_dir() {
-        PathBuf::from("/dev/shm")
-    } else {
-        std::env::temp_dir()
-    };
-    dir.join(format!("mwfoam-fuzz-{}-{suffix}", std::process::id()))
-}
-
-/// Write `bytes` to the scratch file `suffix` and return its path.
-pub fn put(suffix: &str, bytes: &[u8]) -> PathBuf {
-    let p = scratch(suffix);
-    std::fs::write(&p, bytes).expect("write the scratch file");
-    p
+/// The bytes as text, or None when they are not UTF-8 (`read_*` refuse those in
+/// `std::fs::read_to_string` before any parser of ours sees them).
+pub fn text(data: &[u8]) -> Option<&str> {
+    std::str::from_utf8(data).ok()
 }
 
 /// What every reader promises about a foam it returns.

@@ -1,4 +1,5 @@
-//! `mwfoam::io::read_state` (JSON state, schema mwfoam-state/1) on arbitrary bytes.
+//! `mwfoam::io::parse_state` (what `read_state` does with a JSON state, schema
+//! mwfoam-state/1) on arbitrary bytes.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -7,7 +8,10 @@ use libfuzzer_sys::fuzz_target;
 mod common;
 
 fuzz_target!(|data: &[u8]| {
-    let path = common::put("state.json", data);
-    let r = mwfoam::io::read_state(&path);
-    common::check(&path, &r);
+    let Some(text) = common::text(data) else {
+        return;
+    };
+    let path = std::path::Path::new("fuzz/state.json");
+    let r = mwfoam::io::parse_state(text, path);
+    common::check(path, &r);
 });

@@ -1,4 +1,5 @@
-//! `mwfoam::io::read_text` (plain `x y r`, box given separately) on arbitrary bytes.
+//! `mwfoam::io::parse_text` (what `read_text` does with plain `x y r`, box given separately)
+//! on arbitrary bytes.
 //!
 //! The box comes from the first byte: odd → the next 16 bytes are Lx and Ly as raw f64
 //! (NaN, infinities, subnormals, negatives, ...); even → one of a table of boxes, ordinary and
@@ -37,9 +38,12 @@ fuzz_target!(|data: &[u8]| {
         let (lx, ly) = BOXES[(head as usize >> 1) % BOXES.len()];
         (lx, ly, rest)
     };
-    let path = common::put("foam.txt", text);
-    let r = mwfoam::io::read_text(&path, lx, ly);
-    common::check(&path, &r);
+    let Some(text) = common::text(text) else {
+        return;
+    };
+    let path = std::path::Path::new("fuzz/foam.txt");
+    let r = mwfoam::io::parse_text(text, path, lx, ly);
+    common::check(path, &r);
     if let Ok(l) = &r {
         assert_eq!(l.foam.periodic_box().lx(), lx);
         assert_eq!(l.foam.periodic_box().ly(), ly);

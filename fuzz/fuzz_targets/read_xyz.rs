@@ -1,4 +1,4 @@
-//! `mwfoam::io::read_xyz` (extended XYZ) on arbitrary bytes.
+//! `mwfoam::io::parse_xyz` (what `read_xyz` does with extended XYZ) on arbitrary bytes.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -7,7 +7,10 @@ use libfuzzer_sys::fuzz_target;
 mod common;
 
 fuzz_target!(|data: &[u8]| {
-    let path = common::put("foam.xyz", data);
-    let r = mwfoam::io::read_xyz(&path);
-    common::check(&path, &r);
+    let Some(text) = common::text(data) else {
+        return;
+    };
+    let path = std::path::Path::new("fuzz/foam.xyz");
+    let r = mwfoam::io::parse_xyz(text, path);
+    common::check(path, &r);
 });

@@ -1,11 +1,11 @@
-//! Whatever `read_state` accepts must survive `StateRecord::new` → `write_state` →
-//! `read_state` unchanged: same box, radii and positions bit for bit, the same contacts
-//! (up to which end is called i) with the same forces and deformations.
+//! Whatever `parse_state` accepts must survive `StateRecord::new` → `to_json` (the text
+//! `write_state` writes) → `parse_state` unchanged: same box, radii and positions bit for
+//! bit, the same contacts (up to which end is called i) with the same forces and deformations.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 use mwfoam::foam::Foam;
-use mwfoam::io::{read_state, write_state, StateRecord};
+use mwfoam::io::{parse_state, StateRecord};
 use mwfoam::solver::SolverParams;
 
 #[path = "common.rs"]
@@ -45,8 +45,10 @@ fn contacts(f: &Foam) -> Vec<(u32, u32, i64, i64, u64, u64, u64)> {
 }
 
 fuzz_target!(|data: &[u8]| {
-    let path = common::put("rt-in.json", data);
-    let Ok(first) = read_state(&path) else {
+    let Some(text) = common::text(data) else {
+        return;
+    };
+    let Ok(first) = parse_state(text, std::path::Path::new("fuzz/rt-in.json")) else {
         return;
     };
     let record = StateRecord::new(
@@ -56,14 +58,10 @@ fuzz_target!(|data: &[u8]| {
         Some(1),
         Some("fuzz".into()),
     );
-    let out = common::scratch("rt-out.json");
-    write_state(&out, &record).expect("write_state");
-    let second = match read_state(&out) {
+    let written = record.to_json();
+    let second = match parse_state(&written, std::path::Path::new("fuzz/rt-out.json")) {
         Ok(s) => s,
-        Err(e) => panic!(
-            "read_state refuses what write_state wrote: {e}\n{}",
-            std::fs::read_to_string(&out).unwrap_or_default()
-        ),
+        Err(e) => panic!("parse_state refuses what write_state writes: {e}\n{written}"),
     };
     let (a, b) = (&first.foam, &second.foam);
     assert_eq!(a.periodic_box(), b.periodic_box());

@@ -1,35 +1,35 @@
-//! Whatever `read_xyz` accepts must survive `write_xyz` → `read_xyz` unchanged: same box,
-//! radii and (wrapped) positions bit for bit.
+//! Whatever `parse_xyz` accepts must survive `format_xyz` (the text `write_xyz` writes) →
+//! `parse_xyz` unchanged: same box, radii and (wrapped) positions bit for bit.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 use mwfoam::foam::Foam;
-use mwfoam::io::{read_xyz, write_xyz};
+use mwfoam::io::{format_xyz, parse_xyz};
+use std::path::Path;
 
 #[path = "common.rs"]
 mod common;
 
 fuzz_target!(|data: &[u8]| {
-    let path = common::put("rt-in.xyz", data);
-    let Ok(first) = read_xyz(&path) else {
+    let Some(text) = common::text(data) else {
         return;
     };
-    let out = common::scratch("rt-out.xyz");
-    write_xyz(
-        &out,
+    let Ok(first) = parse_xyz(text, Path::new("fuzz/rt-in.xyz")) else {
+        return;
+    };
+    let out = Path::new("fuzz/rt-out.xyz");
+    let written = format_xyz(
         &first.foam,
         &[
             ("seed", "7".into()),
             ("command", "mwfoam fuzz \"x\"".into()),
         ],
+        out,
     )
-    .expect("write_xyz");
-    let second = match read_xyz(&out) {
+    .expect("format_xyz");
+    let second = match parse_xyz(&written, out) {
         Ok(s) => s,
-        Err(e) => panic!(
-            "read_xyz refuses what write_xyz wrote: {e}\n{}",
-            std::fs::read_to_string(&out).unwrap_or_default()
-        ),
+        Err(e) => panic!("parse_xyz refuses what write_xyz writes: {e}\n{written}"),
     };
     let (a, b) = (&first.foam, &second.foam);
     assert_eq!(a.periodic_box(), b.periodic_box());

@@ -8,7 +8,10 @@
 //! | CSV tables | — | [`write_csv`], [`CsvTable`] | — |
 //!
 //! [`read_input`] picks the reader from the file extension (`.json`, `.xyz`/`.extxyz`,
-//! anything else is plain text and needs the box).
+//! anything else is plain text and needs the box). Each reader is a thin wrapper: it reads
+//! the file and hands its text to [`parse_state`] (or [`parse_state_record`]),
+//! [`parse_xyz`] or [`parse_text`], which take the text and a path that only names the file
+//! in messages (for text that never was a file, e.g. from a fuzzer or a network).
 //!
 //! # Validation
 //!
@@ -38,11 +41,11 @@ pub mod text;
 pub mod xyz;
 
 pub use state::{
-    read_state, read_state_record, write_state, ContactDetail, ParamsRecord, StateRecord,
-    STATE_SCHEMA,
+    parse_state, parse_state_record, read_state, read_state_record, write_state, ContactDetail,
+    ParamsRecord, StateRecord, MAX_IMAGE_SHIFT, STATE_SCHEMA,
 };
-pub use text::read_text;
-pub use xyz::{read_xyz, write_xyz};
+pub use text::{parse_text, read_text};
+pub use xyz::{format_xyz, parse_xyz, read_xyz, write_xyz};
 
 use crate::bubbles::Bubbles;
 use crate::contacts::ContactStore;
@@ -340,17 +343,18 @@ pub fn tmp_path(path: &Path) -> PathBuf {
     path.with_file_name(name)
 }
 
-/// The file as text, without a leading UTF-8 byte-order mark.
+/// The file as text (the `parse_*` functions skip a leading UTF-8 byte-order mark).
 pub(crate) fn read_to_string(path: &Path) -> Result<String, IoError> {
-    let mut text = fs::read_to_string(path).map_err(|source| IoError::Io {
+    fs::read_to_string(path).map_err(|source| IoError::Io {
         at: Location::file(path).into(),
         action: "read",
         source,
-    })?;
-    if text.starts_with('\u{feff}') {
-        text.drain(..'\u{feff}'.len_utf8());
-    }
-    Ok(text)
+    })
+}
+
+/// `text` without a leading UTF-8 byte-order mark.
+pub(crate) fn strip_bom(text: &str) -> &str {
+    text.strip_prefix('\u{feff}').unwrap_or(text)
 }
 
 /// One CSV record: fields joined by commas, quoted (RFC 4180) when they contain a comma,

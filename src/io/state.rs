@@ -36,7 +36,10 @@
 //! | `seed` | integer or null | the seed that generated the configuration |
 //! | `command` | string or null | the command line that made the file |
 //!
-//! Non-finite summary numbers are written as `null`. Reading needs only `box`, `radii` and
+//! Non-finite summary numbers (also entries of `bubble_energy`, e.g. when huge stored forces
+//! and deformations overflow their product) are written as `null` and read back as NaN. A
+//! contact's image shift must lie within ±[`MAX_IMAGE_SHIFT`] boxes per axis, as declared
+//! and after the centres are wrapped into the box. Reading needs only `box`, `radii` and
 //! `positions` (a hand-written file may omit the rest); when `contact_details` is absent but
 //! `contacts` is given, the contacts are rebuilt with minimum-image shifts and zero
 //! deformations (with a warning). Unknown keys are ignored.
@@ -61,7 +64,7 @@
 //! }
 //! ```
 
-use super::{build, read_to_string, write_atomic, IoError, Loaded, Location, Raw};
+use super::{build, read_to_string, strip_bom, write_atomic, IoError, Loaded, Location, Raw};
 use crate::analysis;
 use crate::contacts::ContactStore;
 use crate::equilibrium::Tolerances;
@@ -82,6 +85,20 @@ fn nan() -> Real {
 fn nullable<'de, D: Deserializer<'de>>(d: D) -> Result<Real, D::Error> {
     Ok(Option::<Real>::deserialize(d)?.unwrap_or(Real::NAN))
 }
+
+/// A list of summary numbers, `null` entries read as NaN.
+fn nullable_list<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Real>, D::Error> {
+    Ok(Vec::<Option<Real>>::deserialize(d)?
+        .into_iter()
+        .map(|x| x.unwrap_or(Real::NAN))
+        .collect())
+}
+
+/// The largest image shift (in boxes, per axis) a stored contact may have. A contact joins
+/// two touching bubbles, so after wrapping its shift is −1, 0 or 1; a hand-made file with
+/// unwrapped centres may need more, but a shift beyond ±2^20 boxes is no contact (and near
+/// i32::MIN it could not even be negated).
+pub const MAX_IMAGE_SHIFT: i32 = 1 << 20;
 
 fn default_scheme() -> String {
     Scheme::default().name().to_string()
@@ -281,7 +298,8 @@ pub struct StateRecord {
     pub contacts: Vec<(usize, usize, Real)>,
     #[serde(default)]
     pub contact_details: Vec<ContactDetail>,
-    #[serde(default)]
+    /// Derived, not read back into the foam; non-finite entries are written as `null`.
+    #[serde(default, deserialize_with = "nullable_list")]
     pub bubble_energy: Vec<Real>,
     #[serde(default = "default_scheme")]
     pub scheme: String,
@@ -438,8 +456,18 @@ pub fn read_state(path: &Path) -> Result<Loaded, IoError> {
 
 /// [`read_state`], also returning the record itself (observables, parameters, seed, command).
 pub fn read_state_record(path: &Path) -> Result<(Loaded, StateRecord), IoError> {
-    let text = read_to_string(path)?;
-    let record = parse_record(path, &text)?;
+    parse_state_record(&read_to_string(path)?, path)
+}
+
+/// What [`read_state`] does with the file's text (a leading UTF-8 byte-order mark is
+/// skipped); `path` names the file in errors and warnings and is not opened.
+pub fn parse_state(text: &str, path: &Path) -> Result<Loaded, IoError> {
+    parse_state_record(text, path).map(|(l, _)| l)
+}
+
+/// What [`read_state_record`] does with the file's text (see [`parse_state`]).
+pub fn parse_state_record(text: &str, path: &Path) -> Result<(Loaded, StateRecord), IoError> {
+    let record = parse_record(path, strip_bom(text))?;
     let loaded = load(path, &record)?;
     Ok((loaded, record))
 }
@@ -581,6 +609,20 @@ fn load(path: &Path, rec: &StateRecord) -> Result<Loaded, IoError> {
         }
         Ok(())
     };
+    let check_shift = |at: Location, c: usize, s: [i32; 2]| -> Result<(), IoError> {
+        if s.iter().any(|v| v.unsigned_abs() > MAX_IMAGE_SHIFT as u32) {
+            return Err(IoError::BadContact {
+                at: at.into(),
+                contact: c,
+                detail: format!(
+                    "image shift [{}, {}] is beyond ±{MAX_IMAGE_SHIFT} boxes: a contact joins \
+                     two touching bubbles (after wrapping its shift is −1, 0 or 1)",
+                    s[0], s[1]
+                ),
+            });
+        }
+        Ok(())
+    };
     if !rec.contact_details.is_empty() {
         if !rec.contacts.is_empty() && rec.contacts.len() != rec.contact_details.len() {
             return Err(IoError::CountMismatch {
@@ -593,6 +635,7 @@ fn load(path: &Path, rec: &StateRecord) -> Result<Loaded, IoError> {
         for (c, d) in rec.contact_details.iter().enumerate() {
             let at = || field(format!("contact_details[{c}]"));
             check_pair(at(), c, d.i, d.j)?;
+            check_shift(at(), c, d.shift)?;
             check_finite(at(), c, "force", d.force)?;
             check_finite(at(), c, "x_ij", d.x_ij)?;
             check_finite(at(), c, "x_ji", d.x_ji)?;
@@ -642,7 +685,7 @@ fn load(path: &Path, rec: &StateRecord) -> Result<Loaded, IoError> {
         ));
     }
     let bubble_at = (0..n).map(|b| field(format!("bubble {b}"))).collect();
-    build(
+    let loaded = build(
         path,
         Raw {
             lx,
@@ -654,7 +697,32 @@ fn load(path: &Path, rec: &StateRecord) -> Result<Loaded, IoError> {
             contacts: Some(cs),
             warnings,
         },
-    )
+    )?;
+    // Shifts rebuilt by minimum image, or adjusted when the centres were wrapped, can be as
+    // extreme as a declared one when a centre lies very far from the box.
+    let cs = &loaded.foam.contacts;
+    let list = if rec.contact_details.is_empty() {
+        "contacts"
+    } else {
+        "contact_details"
+    };
+    for (c, s) in cs.shift.iter().enumerate() {
+        if s.x.unsigned_abs() > MAX_IMAGE_SHIFT as u32
+            || s.y.unsigned_abs() > MAX_IMAGE_SHIFT as u32
+        {
+            return Err(IoError::BadContact {
+                at: field(format!("{list}[{c}]")).into(),
+                contact: c,
+                detail: format!(
+                    "with the centres wrapped into the box its image shift is [{}, {}], beyond \
+                     ±{MAX_IMAGE_SHIFT} boxes: bubbles {} and {} are too far apart to touch \
+                     (does a centre lie far outside the box?)",
+                    s.x, s.y, cs.i[c], cs.j[c]
+                ),
+            });
+        }
+    }
+    Ok(loaded)
 }
 
 // ---------------------------------------------------------------------------------------

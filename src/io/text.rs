@@ -13,18 +13,25 @@
 //! fields is an error naming the line. Bubbles are numbered in file order from 0.
 
 use super::{
-    build, fields, numbered_lines, parse_real, read_to_string, IoError, Loaded, Location, Raw,
+    build, fields, numbered_lines, parse_real, read_to_string, strip_bom, IoError, Loaded,
+    Location, Raw,
 };
 use crate::math::{Real, Vec2};
 use std::path::Path;
 
 /// Read `x y r` lines into a foam in the box `lx × ly`.
 pub fn read_text(path: &Path, lx: Real, ly: Real) -> Result<Loaded, IoError> {
-    let text = read_to_string(path)?;
+    parse_text(&read_to_string(path)?, path, lx, ly)
+}
+
+/// What [`read_text`] does with the file's text (a leading UTF-8 byte-order mark is
+/// skipped); `path` names the file in errors and is not opened.
+pub fn parse_text(text: &str, path: &Path, lx: Real, ly: Real) -> Result<Loaded, IoError> {
+    let text = strip_bom(text);
     let mut positions = Vec::new();
     let mut radii = Vec::new();
     let mut bubble_at = Vec::new();
-    for (l, line) in numbered_lines(&text) {
+    for (l, line) in numbered_lines(text) {
         let content = line.split('#').next().unwrap_or("");
         let f = fields(content);
         if f.is_empty() {

@@ -33,8 +33,8 @@
 //! (the error names expected and found); more lines (a second frame) are refused.
 
 use super::{
-    build, fields, fmt_real, numbered_lines, parse_real, read_to_string, write_atomic, IoError,
-    Loaded, Location, Raw,
+    build, fields, fmt_real, numbered_lines, parse_real, read_to_string, strip_bom, write_atomic,
+    IoError, Loaded, Location, Raw,
 };
 use crate::analysis;
 use crate::foam::Foam;
@@ -69,6 +69,12 @@ fn quote(v: &str) -> String {
 /// comment line (the settings, seed and command that produced the foam); keys must be
 /// non-empty words without quotes or `=`.
 pub fn write_xyz(path: &Path, foam: &Foam, extra: &[(&str, String)]) -> Result<(), IoError> {
+    let text = format_xyz(foam, extra, path)?;
+    write_atomic(path, text.as_bytes())
+}
+
+/// The text [`write_xyz`] writes; `path` only names the file in the error about a bad key.
+pub fn format_xyz(foam: &Foam, extra: &[(&str, String)], path: &Path) -> Result<String, IoError> {
     for (key, _) in extra {
         if key.is_empty() || key.contains(|c: char| c.is_whitespace() || c == '"' || c == '=') {
             return Err(IoError::BadCommentKey {
@@ -114,7 +120,7 @@ pub fn write_xyz(path: &Path, foam: &Foam, extra: &[(&str, String)]) -> Result<(
             z[b]
         );
     }
-    write_atomic(path, out.as_bytes())
+    Ok(out)
 }
 
 /// The key=value pairs of a comment line (bare words have no value).
@@ -275,8 +281,14 @@ fn parse_properties(spec: &str, at: &Location) -> Result<Vec<Property>, IoError>
 
 /// Read an extended XYZ file (single frame) into a foam without contacts.
 pub fn read_xyz(path: &Path) -> Result<Loaded, IoError> {
-    let text = read_to_string(path)?;
-    let mut lines: Vec<(usize, &str)> = numbered_lines(&text).collect();
+    parse_xyz(&read_to_string(path)?, path)
+}
+
+/// What [`read_xyz`] does with the file's text (a leading UTF-8 byte-order mark is skipped);
+/// `path` names the file in errors and warnings and is not opened.
+pub fn parse_xyz(text: &str, path: &Path) -> Result<Loaded, IoError> {
+    let text = strip_bom(text);
+    let mut lines: Vec<(usize, &str)> = numbered_lines(text).collect();
     while lines.last().is_some_and(|(_, l)| l.trim().is_empty()) {
         lines.pop();
     }
