@@ -1,7 +1,8 @@
 //! `mwfoam ensemble`, `merge`, `analyse`, `render`, `hexagonal` and `two-bubble` end to end on
 //! tiny inputs (4 members × 12 bubbles, φ 0.16 → 0.15 by 0.005): member results do not
 //! depend on the thread count or the sharding, an interrupted ensemble resumes to
-//! byte-identical merged results, merge refuses gaps, duplicates and mixed settings.
+//! byte-identical merged results, merge refuses gaps, duplicates and mixed settings. (An
+//! ensemble stopped by a real SIGTERM and by --max-walltime: tests/cli_resume.rs.)
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -1,0 +1,557 @@
+//! Clean stops and resumes of `mwfoam sweep` and `mwfoam ensemble` (issue 5): a run stopped
+//! by a real SIGINT or SIGTERM, or by `--max-walltime`, exits with its documented code
+//! (130, 143, 124) and one line saying what is finished and how to resume, and the same
+//! command run again finishes the job with results byte-identical to an uninterrupted run
+//! (except the wall_s timing column). Small inputs: 20 bubbles × 21 steps, 10 members × 12
+//! bubbles.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::OnceLock;
+
+const BIN: &str = env!("CARGO_BIN_EXE_mwfoam");
+
+/// A scratch directory under the system temp dir, removed on drop.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(tag: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("mwfoam-resume-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        Self(dir)
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// mwfoam `args` run in directory `cwd`.
+fn run_in(cwd: &Path, args: &[&str]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("run mwfoam")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn ok_in(cwd: &Path, args: &[&str]) -> String {
+    let o = run_in(cwd, args);
+    assert!(o.status.success(), "mwfoam {args:?} failed: {}", stderr(&o));
+    stderr(&o)
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn json(p: &Path) -> serde_json::Value {
+    serde_json::from_str(&read(p)).unwrap()
+}
+
+/// Spawn mwfoam in `cwd`, wait for the first stderr line containing `trigger`, send `signal`,
+/// and return the exit code and all of stderr.
+fn signal_after(cwd: &Path, args: &[&str], trigger: &str, signal: i32) -> (i32, String) {
+    let mut child = Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .stderr(Stdio::piped())
+        .stdout(Stdio::null())
+        .spawn()
+        .expect("spawn mwfoam");
+    let pid = child.id() as i32;
+    let mut log = String::new();
+    let mut sent = false;
+    for line in BufReader::new(child.stderr.take().unwrap()).lines() {
+        let line = line.unwrap();
+        log.push_str(&line);
+        log.push('\n');
+        if !sent && line.contains(trigger) {
+            // SAFETY: kill(2) on our own child's pid.
+            assert_eq!(unsafe { libc::kill(pid, signal) }, 0, "kill failed");
+            sent = true;
+        }
+    }
+    let status = child.wait().unwrap();
+    assert!(sent, "no stderr line contained {trigger:?}: {log}");
+    (status.code().expect("exited, not killed"), log)
+}
+
+/// A CSV with the wall_s column removed.
+fn without_wall(csv: &str) -> String {
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let wall = header.iter().position(|h| *h == "wall_s").unwrap();
+    csv.lines()
+        .map(|l| {
+            // No quoted commas before wall_s in these tables.
+            let f: Vec<&str> = l.split(',').collect();
+            let mut kept: Vec<&str> = f[..wall].to_vec();
+            kept.extend(&f[wall + 1..]);
+            kept.join(",") + "\n"
+        })
+        .collect()
+}
+
+// ---------------------------------------------------------------------------------------
+// Sweeps. Every run happens in a directory of its own with the same relative paths
+// (`start.xyz`, `-o out`), so the command lines the states record are the same.
+// ---------------------------------------------------------------------------------------
+
+const SWEEP: [&str; 9] = [
+    "sweep",
+    "start.xyz",
+    "--from",
+    "0.16",
+    "--to",
+    "0.12",
+    "--step",
+    "0.002",
+    "-o",
+];
+const STEPS: usize = 21;
+
+/// The generated start, made once.
+fn start() -> &'static Path {
+    static START: OnceLock<PathBuf> = OnceLock::new();
+    START.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!("mwfoam-resume-start-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        ok_in(
+            &dir,
+            &[
+                "generate",
+                "--n",
+                "20",
+                "--polydispersity",
+                "0.2",
+                "--phi",
+                "0.2",
+                "--seed",
+                "3",
+                "-o",
+                "start.xyz",
+            ],
+        );
+        dir.join("start.xyz")
+    })
+}
+
+/// A run directory with a copy of the start.
+fn run_dir(s: &Scratch, name: &str) -> PathBuf {
+    let d = s.path(name);
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::copy(start(), d.join("start.xyz")).unwrap();
+    d
+}
+
+fn sweep_args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a: Vec<&str> = SWEEP.to_vec();
+    a.push("out");
+    a.extend(extra);
+    a
+}
+
+/// The uninterrupted sweep, made once: its run directory.
+fn reference_sweep() -> &'static Path {
+    static REF: OnceLock<PathBuf> = OnceLock::new();
+    REF.get_or_init(|| {
+        let d = std::env::temp_dir().join(format!("mwfoam-resume-ref-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::copy(start(), d.join("start.xyz")).unwrap();
+        ok_in(&d, &sweep_args(&[]));
+        d
+    })
+}
+
+/// The state files of a sweep output, by name.
+fn states(out: &Path) -> Vec<(String, String)> {
+    let mut v: Vec<(String, String)> = std::fs::read_dir(out)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            let n = p.file_name().unwrap().to_str().unwrap();
+            n.starts_with("state_") && n.ends_with(".json")
+        })
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_str().unwrap().to_string(),
+                read(&p),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// `out` holds exactly the reference's sweep: the same table (but wall_s) and the same
+/// states byte for byte, and no temporary file.
+fn assert_same_sweep(out: &Path) {
+    let want = reference_sweep().join("out");
+    assert_eq!(
+        without_wall(&read(&out.join("sweep.csv"))),
+        without_wall(&read(&want.join("sweep.csv"))),
+        "sweep.csv differs from the uninterrupted run"
+    );
+    let (got, want) = (states(out), states(&want));
+    assert_eq!(got.len(), STEPS);
+    assert_eq!(
+        got.iter().map(|(n, _)| n).collect::<Vec<_>>(),
+        want.iter().map(|(n, _)| n).collect::<Vec<_>>()
+    );
+    for ((name, a), (_, b)) in got.iter().zip(&want) {
+        assert!(a == b, "{name} differs from the uninterrupted run");
+    }
+    for e in std::fs::read_dir(out).unwrap() {
+        let n = e.unwrap().file_name();
+        assert!(!n.to_str().unwrap().ends_with(".tmp"), "{n:?} left behind");
+    }
+    let meta = json(&out.join("sweep.json"));
+    assert_eq!(meta["completed"], true);
+    assert_eq!(meta["finished_steps"], STEPS);
+}
+
+/// The number before " of N steps finished" in a stop message.
+fn finished_steps(line: &str) -> usize {
+    let k = line.find(" of 21 steps finished").expect(line);
+    line[..k]
+        .rsplit(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap_or_else(|_| panic!("{line}"))
+}
+
+#[test]
+fn a_sweep_stopped_by_sigint_resumes_to_byte_identical_results() {
+    let s = Scratch::new("sigint");
+    let d = run_dir(&s, "run");
+    let (code, log) = signal_after(&d, &sweep_args(&[]), "sweep: φ = ", libc::SIGINT);
+    assert_eq!(code, 130, "{log}");
+    let last = log.lines().last().unwrap();
+    assert!(
+        last.starts_with("mwfoam: stopped by SIGINT: ")
+            && last.contains("rerun the same command to resume: mwfoam sweep start.xyz")
+            && last.contains("sweep.csv and the states up to state_0.1"),
+        "{log}"
+    );
+    let k = finished_steps(last);
+    assert!((1..STEPS).contains(&k), "{k} steps finished: {log}");
+    let out = d.join("out");
+    let csv = read(&out.join("sweep.csv"));
+    assert_eq!(csv.lines().count(), 1 + k, "{csv}");
+    assert_eq!(states(&out).len(), k);
+    let meta = json(&out.join("sweep.json"));
+    assert_eq!(meta["completed"], false);
+    assert_eq!(meta["finished_steps"], k);
+    assert_eq!(meta["stopped"], "stopped by SIGINT");
+    // Resume: the same command skips the k finished steps.
+    let log = ok_in(&d, &sweep_args(&[]));
+    assert!(
+        log.contains(&format!("resuming: {k} of {STEPS} steps already finished")),
+        "{log}"
+    );
+    assert_eq!(
+        log.lines().filter(|l| l.contains("sweep: φ = ")).count(),
+        STEPS - k,
+        "{log}"
+    );
+    assert_same_sweep(&out);
+    // The rows finished before the stop are kept as they were (their wall_s too).
+    let table = read(&out.join("sweep.csv"));
+    assert_eq!(
+        table.lines().take(1 + k).collect::<Vec<_>>(),
+        csv.lines().collect::<Vec<_>>()
+    );
+    // A rerun of a finished sweep has nothing to do and changes no file.
+    let log = ok_in(&d, &sweep_args(&["--threads", "1"]));
+    assert!(
+        log.contains(&format!(
+            "resuming: {STEPS} of {STEPS} steps already finished"
+        )),
+        "{log}"
+    );
+    assert!(!log.contains("sweep: φ = "), "{log}");
+    assert_eq!(read(&out.join("sweep.csv")), table);
+}
+
+#[test]
+fn a_sweep_at_its_max_walltime_stops_with_124_and_resumes_with_another_limit() {
+    let s = Scratch::new("walltime");
+    let d = run_dir(&s, "run");
+    let o = run_in(&d, &sweep_args(&["--max-walltime", "0"]));
+    let log = stderr(&o);
+    assert_eq!(o.status.code(), Some(124), "{log}");
+    let last = log.lines().last().unwrap();
+    assert!(
+        last.starts_with("mwfoam: stopped at the --max-walltime limit of 0 s: 0 of 21 steps")
+            && last.contains("no step is finished yet")
+            && last.contains("(it goes on for another --max-walltime)")
+            && last.contains("mwfoam sweep start.xyz"),
+        "{log}"
+    );
+    assert!(!d.join("out/sweep.csv").exists());
+    assert_eq!(
+        json(&d.join("out/sweep.json"))["stopped"],
+        "stopped at the --max-walltime limit of 0 s"
+    );
+    // The limit does not enter the results: resumed with another one (and other threads),
+    // the sweep equals the uninterrupted run byte for byte, states' command lines included.
+    ok_in(&d, &sweep_args(&["--max-walltime", "1h", "--threads", "2"]));
+    assert_same_sweep(&d.join("out"));
+}
+
+#[test]
+fn a_sweep_rerun_with_other_settings_or_input_is_refused() {
+    let reference = reference_sweep();
+    let out = reference.join("out");
+    let before = read(&out.join("sweep.csv"));
+    let fails = |args: &[&str], cwd: &Path, parts: &[&str]| {
+        let o = run_in(cwd, args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        let last = err.lines().last().unwrap();
+        assert!(last.starts_with("mwfoam: error: "), "{err}");
+        for p in parts {
+            assert!(last.contains(p), "{args:?}: {last:?} does not name {p:?}");
+        }
+    };
+    fails(
+        &sweep_args(&["--tolerance", "1e-5"]),
+        reference,
+        &[
+            "already holds a sweep made with different settings",
+            "parameters.tolerance = 0.0001 vs 0.00001",
+            "use another -o DIR",
+        ],
+    );
+    let mut other_grid = sweep_args(&[]);
+    other_grid[7] = "0.004";
+    fails(&other_grid, reference, &["different settings", "phis = "]);
+    // The same path with other contents.
+    let s = Scratch::new("refuse");
+    let d = run_dir(&s, "run");
+    let copy = |from: &Path, to: &Path| {
+        std::fs::create_dir_all(to).unwrap();
+        for e in std::fs::read_dir(from).unwrap() {
+            let p = e.unwrap().path();
+            std::fs::copy(&p, to.join(p.file_name().unwrap())).unwrap();
+        }
+    };
+    copy(&out, &d.join("out"));
+    // (a blank line at the end: the same foam, other bytes)
+    let text = read(&d.join("start.xyz")) + "\n";
+    std::fs::write(d.join("start.xyz"), text).unwrap();
+    fails(
+        &sweep_args(&[]),
+        &d,
+        &["different settings", "input_fnv1a64 = "],
+    );
+    // A table without its settings cannot be resumed.
+    std::fs::remove_file(d.join("out/sweep.json")).unwrap();
+    fails(
+        &sweep_args(&[]),
+        &d,
+        &["holds a sweep.csv but no sweep.json", "use another -o DIR"],
+    );
+    // A table whose last state is gone cannot be resumed either.
+    std::fs::copy(reference.join("start.xyz"), d.join("start.xyz")).unwrap();
+    std::fs::copy(out.join("sweep.json"), d.join("out/sweep.json")).unwrap();
+    std::fs::remove_file(d.join("out/state_0.1200.json")).unwrap();
+    fails(
+        &sweep_args(&[]),
+        &d,
+        &[
+            "its last row (φ = 0.12) has no state file",
+            "state_0.1200.json",
+        ],
+    );
+    // Nothing was written into the reference by the refusals.
+    assert_eq!(read(&out.join("sweep.csv")), before);
+}
+
+// ---------------------------------------------------------------------------------------
+// Ensembles: 10 members × 12 bubbles, φ 0.16 → 0.15 by 0.005.
+// ---------------------------------------------------------------------------------------
+
+const ENSEMBLE: [&str; 15] = [
+    "ensemble",
+    "--members",
+    "10",
+    "--n",
+    "12",
+    "--polydispersity",
+    "0.2",
+    "--from",
+    "0.16",
+    "--to",
+    "0.15",
+    "--step",
+    "0.005",
+    "--seed",
+    "11",
+];
+
+fn ensemble_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a: Vec<&str> = ENSEMBLE.to_vec();
+    a.extend(["-o", out]);
+    a.extend(extra);
+    a
+}
+
+/// The deterministic output of a merge.
+const MERGED: [&str; 6] = [
+    "members.csv",
+    "final_forces.csv",
+    "analysis.json",
+    "per_member.csv",
+    "shifted.csv",
+    "foam.svg",
+];
+
+/// The uninterrupted ensemble (2 threads) merged, made once.
+fn reference_merge() -> &'static Path {
+    static REF: OnceLock<PathBuf> = OnceLock::new();
+    REF.get_or_init(|| {
+        let d = std::env::temp_dir().join(format!("mwfoam-resume-ens-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        ok_in(&d, &ensemble_args("ens", &["--threads", "2"]));
+        ok_in(&d, &["merge", "ens", "-o", "merged"]);
+        d.join("merged")
+    })
+}
+
+fn assert_same_merge(dir: &Path) {
+    for f in MERGED {
+        assert!(
+            read(&dir.join(f)) == read(&reference_merge().join(f)),
+            "{f} differs from the uninterrupted ensemble"
+        );
+    }
+}
+
+fn complete_members(ens: &Path) -> Vec<usize> {
+    (0..10)
+        .filter(|k| ens.join(format!("member_{k}/sweep.csv")).is_file())
+        .collect()
+}
+
+#[test]
+fn an_ensemble_killed_by_sigterm_resumes_to_byte_identical_merged_results() {
+    let s = Scratch::new("sigterm");
+    let d = s.path("run");
+    std::fs::create_dir_all(&d).unwrap();
+    let args = ensemble_args("ens", &["--threads", "1"]);
+    let (code, log) = signal_after(&d, &args, "members done", libc::SIGTERM);
+    assert_eq!(code, 143, "{log}");
+    let last = log.lines().last().unwrap();
+    assert!(
+        last.starts_with("mwfoam: stopped by SIGTERM: ")
+            && last.contains("of 10 members complete in ens")
+            && last.contains("redone from scratch on resume")
+            && last.contains("rerun the same command to resume: mwfoam ensemble --members 10"),
+        "{log}"
+    );
+    let ens = d.join("ens");
+    let done = complete_members(&ens);
+    assert!(
+        !done.is_empty() && done.len() < 10,
+        "{done:?} complete: {log}"
+    );
+    assert!(
+        last.contains(&format!("{} of 10 members complete", done.len())),
+        "{log}"
+    );
+    let meta = json(&ens.join("ensemble.json"));
+    assert_eq!(meta["completed"], false);
+    assert_eq!(meta["stopped"], "stopped by SIGTERM");
+    let kept: Vec<String> = done
+        .iter()
+        .map(|k| read(&ens.join(format!("member_{k}/sweep.csv"))))
+        .collect();
+    // Resume (on another thread count) and merge.
+    let log = ok_in(&d, &ensemble_args("ens", &["--threads", "2"]));
+    assert!(
+        log.contains(&format!(
+            "{} to run, {} already complete",
+            10 - done.len(),
+            done.len()
+        )),
+        "{log}"
+    );
+    assert_eq!(complete_members(&ens).len(), 10);
+    for (k, before) in done.iter().zip(&kept) {
+        assert_eq!(
+            &read(&ens.join(format!("member_{k}/sweep.csv"))),
+            before,
+            "finished member {k} was touched"
+        );
+    }
+    ok_in(&d, &["merge", "ens", "-o", "merged"]);
+    assert_same_merge(&d.join("merged"));
+}
+
+#[test]
+fn an_ensemble_at_its_max_walltime_stops_with_124_and_resumes() {
+    let s = Scratch::new("ens-walltime");
+    let d = s.path("run");
+    std::fs::create_dir_all(&d).unwrap();
+    let o = run_in(&d, &ensemble_args("ens", &["--max-walltime", "0s"]));
+    let log = stderr(&o);
+    assert_eq!(o.status.code(), Some(124), "{log}");
+    let last = log.lines().last().unwrap();
+    assert!(
+        last.starts_with("mwfoam: stopped at the --max-walltime limit of 0 s: 0 of 10 members")
+            && last.contains("(it goes on for another --max-walltime)"),
+        "{log}"
+    );
+    assert!(complete_members(&d.join("ens")).is_empty());
+    let log = ok_in(&d, &ensemble_args("ens", &["--max-walltime", "30m"]));
+    assert!(log.contains("10 to run, 0 already complete"), "{log}");
+    ok_in(&d, &["merge", "ens", "-o", "merged"]);
+    assert_same_merge(&d.join("merged"));
+}
+
+#[test]
+fn help_says_what_a_signal_does_and_how_to_resume() {
+    let help = |args: &[&str]| {
+        let o = Command::new(BIN).args(args).output().unwrap();
+        assert!(o.status.success());
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let top = help(&["--help"]);
+    for p in ["SIGINT", "SIGTERM", "130", "143", "124", "resumes"] {
+        assert!(top.contains(p), "mwfoam --help does not mention {p:?}");
+    }
+    for cmd in ["sweep", "ensemble"] {
+        let h = help(&[cmd, "--help"]);
+        for p in [
+            "--max-walltime",
+            "SIGINT",
+            "SIGTERM",
+            "130",
+            "143",
+            "124",
+            "resume",
+            "30m",
+        ] {
+            assert!(h.contains(p), "mwfoam {cmd} --help does not mention {p:?}");
+        }
+    }
+    assert!(help(&["sweep", "--help"]).contains("byte for byte"));
+    assert!(help(&["relax", "--help"]).contains("SIGINT or SIGTERM ends it at once"));
+}
