@@ -6,7 +6,8 @@
 //! it, and redoes any other member from scratch. Everything a member writes is a function of
 //! the settings, the master seed and k alone (states and start.xyz record a canonical command
 //! built from the settings, not this process's command line), except the wall_s column of
-//! sweep.csv.
+//! sweep.csv. On SIGINT, SIGTERM or `--max-walltime` ([`Stop`]) no member starts and the
+//! members in progress are abandoned at their next step; the rerun redoes them.
 
 use crate::analyse;
 use crate::cli::{AnalysisArgs, EnsembleArgs, Shard};

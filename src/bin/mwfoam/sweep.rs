@@ -1,4 +1,10 @@
-//! `mwfoam relax` and `mwfoam sweep`, and the sweep loop the demo shares.
+//! `mwfoam relax` and `mwfoam sweep`, and the sweep loop the ensemble shares.
+//!
+//! A sweep writes each step's state, then its row of sweep.csv (the row marks the step
+//! finished), and goes on from the state as written. On SIGINT, SIGTERM or `--max-walltime`
+//! ([`Stop`]) it starts no new step; a rerun with the same settings ([`sweep_resume_point`])
+//! skips the finished rows and restarts from the last finished state, so it computes exactly
+//! what the uninterrupted sweep would have.
 
 use crate::cli::{InputArgs, RelaxArgs, SolveArgs, SweepArgs};
 use crate::util::{
