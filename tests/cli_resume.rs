@@ -2,7 +2,7 @@
 //! by a real SIGINT or SIGTERM, or by `--max-walltime`, exits with its documented code
 //! (130, 143, 124) and one line saying what is finished and how to resume, and the same
 //! command run again finishes the job with results byte-identical to an uninterrupted run
-//! (except the wall_s timing column). Small inputs: 20 bubbles × 21 steps, 10 members × 12
+//! (except the wall_s timing column). Small inputs: 20 bubbles × 61 steps, 24 members × 12
 //! bubbles.
 
 use std::io::{BufRead, BufReader};
@@ -113,14 +113,15 @@ const SWEEP: [&str; 9] = [
     "sweep",
     "start.xyz",
     "--from",
-    "0.16",
+    "0.18",
     "--to",
     "0.12",
     "--step",
-    "0.002",
+    "0.001",
     "-o",
 ];
-const STEPS: usize = 21;
+/// Enough steps (~5 ms each) that a signal sent after the first one arrives mid-run.
+const STEPS: usize = 61;
 
 /// The generated start, made once.
 fn start() -> &'static Path {
@@ -226,7 +227,7 @@ fn assert_same_sweep(out: &Path) {
 
 /// The number before " of N steps finished" in a stop message.
 fn finished_steps(line: &str) -> usize {
-    let k = line.find(" of 21 steps finished").expect(line);
+    let k = line.find(" of 61 steps finished").expect(line);
     line[..k]
         .rsplit(' ')
         .next()
@@ -297,7 +298,7 @@ fn a_sweep_at_its_max_walltime_stops_with_124_and_resumes_with_another_limit() {
     assert_eq!(o.status.code(), Some(124), "{log}");
     let last = log.lines().last().unwrap();
     assert!(
-        last.starts_with("mwfoam: stopped at the --max-walltime limit of 0 s: 0 of 21 steps")
+        last.starts_with("mwfoam: stopped at the --max-walltime limit of 0 s: 0 of 61 steps")
             && last.contains("no step is finished yet")
             && last.contains("(it goes on for another --max-walltime)")
             && last.contains("mwfoam sweep start.xyz"),
@@ -339,7 +340,7 @@ fn a_sweep_rerun_with_other_settings_or_input_is_refused() {
         ],
     );
     let mut other_grid = sweep_args(&[]);
-    other_grid[7] = "0.004";
+    other_grid[7] = "0.002";
     fails(&other_grid, reference, &["different settings", "phis = "]);
     // The same path with other contents.
     let s = Scratch::new("refuse");
@@ -384,13 +385,13 @@ fn a_sweep_rerun_with_other_settings_or_input_is_refused() {
 }
 
 // ---------------------------------------------------------------------------------------
-// Ensembles: 10 members × 12 bubbles, φ 0.16 → 0.15 by 0.005.
+// Ensembles: 24 members × 12 bubbles, φ 0.16 → 0.15 by 0.005 (~20 ms a member).
 // ---------------------------------------------------------------------------------------
 
 const ENSEMBLE: [&str; 15] = [
     "ensemble",
     "--members",
-    "10",
+    "24",
     "--n",
     "12",
     "--polydispersity",
@@ -445,7 +446,7 @@ fn assert_same_merge(dir: &Path) {
 }
 
 fn complete_members(ens: &Path) -> Vec<usize> {
-    (0..10)
+    (0..24)
         .filter(|k| ens.join(format!("member_{k}/sweep.csv")).is_file())
         .collect()
 }
@@ -461,19 +462,19 @@ fn an_ensemble_killed_by_sigterm_resumes_to_byte_identical_merged_results() {
     let last = log.lines().last().unwrap();
     assert!(
         last.starts_with("mwfoam: stopped by SIGTERM: ")
-            && last.contains("of 10 members complete in ens")
+            && last.contains("of 24 members complete in ens")
             && last.contains("redone from scratch on resume")
-            && last.contains("rerun the same command to resume: mwfoam ensemble --members 10"),
+            && last.contains("rerun the same command to resume: mwfoam ensemble --members 24"),
         "{log}"
     );
     let ens = d.join("ens");
     let done = complete_members(&ens);
     assert!(
-        !done.is_empty() && done.len() < 10,
+        !done.is_empty() && done.len() < 24,
         "{done:?} complete: {log}"
     );
     assert!(
-        last.contains(&format!("{} of 10 members complete", done.len())),
+        last.contains(&format!("{} of 24 members complete", done.len())),
         "{log}"
     );
     let meta = json(&ens.join("ensemble.json"));
@@ -488,12 +489,12 @@ fn an_ensemble_killed_by_sigterm_resumes_to_byte_identical_merged_results() {
     assert!(
         log.contains(&format!(
             "{} to run, {} already complete",
-            10 - done.len(),
+            24 - done.len(),
             done.len()
         )),
         "{log}"
     );
-    assert_eq!(complete_members(&ens).len(), 10);
+    assert_eq!(complete_members(&ens).len(), 24);
     for (k, before) in done.iter().zip(&kept) {
         assert_eq!(
             &read(&ens.join(format!("member_{k}/sweep.csv"))),
@@ -515,13 +516,13 @@ fn an_ensemble_at_its_max_walltime_stops_with_124_and_resumes() {
     assert_eq!(o.status.code(), Some(124), "{log}");
     let last = log.lines().last().unwrap();
     assert!(
-        last.starts_with("mwfoam: stopped at the --max-walltime limit of 0 s: 0 of 10 members")
+        last.starts_with("mwfoam: stopped at the --max-walltime limit of 0 s: 0 of 24 members")
             && last.contains("(it goes on for another --max-walltime)"),
         "{log}"
     );
     assert!(complete_members(&d.join("ens")).is_empty());
     let log = ok_in(&d, &ensemble_args("ens", &["--max-walltime", "30m"]));
-    assert!(log.contains("10 to run, 0 already complete"), "{log}");
+    assert!(log.contains("24 to run, 0 already complete"), "{log}");
     ok_in(&d, &["merge", "ens", "-o", "merged"]);
     assert_same_merge(&d.join("merged"));
 }
