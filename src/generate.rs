@@ -1,4 +1,5 @@
-//! Starting configurations: the ordered hexagonal foam and random unjammed polydisperse foams.
+//! Starting configurations: the ordered hexagonal foam, random unjammed polydisperse foams
+//! and polydisperse packings at the jamming point.
 //!
 //! - [`hexagonal`]: monodisperse bubbles (R = 1) on a triangular lattice in a box of
 //!   `cols × rows` sites, Lx = cols d, Ly = rows d √3/2 (rows even), spacing d set by the
@@ -6,17 +7,26 @@
 //! - [`lognormal_radii`]: radii from a log-normal distribution, then shifted and scaled so the
 //!   sample has mean exactly 1 and coefficient of variation exactly `cv` (the polydispersity
 //!   users set; see the physics notes). Refused if that would make a radius ≤ 0.05.
-//! - [`random_unjammed`]: uniformly random centres in a square box at liquid fraction 0.5,
-//!   compressed affinely to the target φ in ten steps, each followed by a soft-disk
-//!   relaxation (harmonic overlap energy ½ Σ (R_i + R_j − d)², minimised by FIRE) of disks
-//!   inflated by 0.5 %, stopped once every pair of true disks is at least 1e-3 R0 apart
-//!   (the inflation buys that gap without chasing the last overlaps of a floppy packing).
-//!   This works for any φ comfortably above jamming (liquid fraction ≳ 0.17 for these
-//!   distributions). Deterministic for a seed.
+//! - [`random_unjammed`] (square box) and [`random_unjammed_in`] (box of aspect ratio
+//!   A = Lx/Ly, Lx = √(A·area), Ly = √(area/A), area = Σπr²/(1 − φ)): uniformly random
+//!   centres at liquid fraction 0.5, compressed affinely to the target φ in ten steps, each
+//!   followed by a soft-disk relaxation (harmonic overlap energy ½ Σ (R_i + R_j − d)²,
+//!   minimised by FIRE) of disks inflated by 0.5 %, stopped once every pair of true disks is
+//!   at least 1e-3 R0 apart (the inflation buys that gap without chasing the last overlaps
+//!   of a floppy packing). This works for any φ comfortably above jamming (liquid fraction
+//!   ≳ 0.17 for these distributions). Deterministic for a seed.
+//! - [`jammed_packing`]: soft disks at the jamming point by the protocol of O'Hern, Silbert,
+//!   Liu & Nagel, PRE 68, 011306 (2003): pair energy V = ½ (1 − d/(R_i + R_j))², energy
+//!   minimised by FIRE ([`soft_disk_minimise`]), compressed while unjammed and decompressed
+//!   while jammed (V/N > 1e-16) with a step halved at every switch, down to 1e-6. Returns the
+//!   barely jammed packing and its packing fraction φ_J = Σπr²/(Lx Ly) ([`JammingStats`]);
+//!   its liquid fraction is 1 − φ_J. For CV 0.2, φ_J = 0.835 ± 0.007 (N = 64) and
+//!   0.841 ± 0.003 (N = 256) (mean ± sample deviation, docs/generate.md), against 0.842 ±
+//!   0.003 for large bidisperse packings (O'Hern et al.). Deterministic for a seed.
 
 use crate::bubbles::Bubbles;
 use crate::foam::{Foam, FoamError};
-use crate::grid::CellGrid;
+use crate::grid::{CandidatePair, CellGrid, NeighbourList};
 use crate::math::{Real, Vec2};
 use crate::space::PeriodicBox;
 use rand::{Rng, SeedableRng};
@@ -35,7 +45,34 @@ pub enum GenerateError {
     BadPolydispersity(Real),
     #[error("the soft-disk relaxation left an overlap of {0:.3e}: liquid fraction too low for an unjammed start")]
     Jammed(Real),
+    #[error("box aspect ratio Lx/Ly = {0} is out of range: it must lie in [0.1, 10]")]
+    BadAspect(Real),
+    #[error("jamming protocol: {0}")]
+    BadJammingProtocol(&'static str),
+    #[error(
+        "the soft-disk energy minimisation at packing fraction {packing:.8} did not converge in \
+         {fire_steps} FIRE steps (energy per particle {energy_per_particle:.3e}, largest force \
+         {max_force:.3e})"
+    )]
+    JammingStalled {
+        packing: Real,
+        fire_steps: usize,
+        energy_per_particle: Real,
+        max_force: Real,
+    },
+    #[error(
+        "the jamming bisection did not close in {steps} compression steps (packing fraction \
+         {packing:.8}, step {step:.3e})"
+    )]
+    JammingBisection {
+        steps: usize,
+        packing: Real,
+        step: Real,
+    },
 }
+
+/// The box aspect ratios Lx/Ly the generators accept.
+pub const ASPECT_RANGE: std::ops::RangeInclusive<Real> = 0.1..=10.0;
 
 /// The hexagonal foam of `cols × rows` bubbles (R = 1) at liquid fraction `phi`.
 pub fn hexagonal(cols: usize, rows: usize, phi: Real) -> Result<Foam, GenerateError> {
@@ -83,37 +120,90 @@ pub fn lognormal_radii(n: usize, cv: Real, rng: &mut impl Rng) -> Result<Vec<Rea
 }
 
 /// A random overlap-free polydisperse foam of `n` bubbles at liquid fraction `phi` in a
-/// square box (see the module docs for the protocol).
+/// square box (see the module docs for the protocol): [`random_unjammed_in`] with aspect 1.
 pub fn random_unjammed(n: usize, cv: Real, phi: Real, seed: u64) -> Result<Foam, GenerateError> {
+    random_unjammed_in(n, cv, phi, 1.0, seed)
+}
+
+/// The box of aspect ratio `aspect` = Lx/Ly and area `area`: Lx = √(A·area), Ly = √(area/A).
+fn box_sides(area: Real, aspect: Real) -> (Real, Real) {
+    ((aspect * area).sqrt(), (area / aspect).sqrt())
+}
+
+/// Refuse aspect ratios outside [`ASPECT_RANGE`].
+fn check_aspect(aspect: Real) -> Result<(), GenerateError> {
+    if ASPECT_RANGE.contains(&aspect) {
+        Ok(())
+    } else {
+        Err(GenerateError::BadAspect(aspect))
+    }
+}
+
+/// The error [`Foam::new`] would give if some bubble is too large for the box (diameter at
+/// least half the shorter side), checked before any work is done.
+fn check_fits(lx: Real, ly: Real, radii: &[Real]) -> Result<(), GenerateError> {
+    let side = lx.min(ly);
+    let (index, r) =
+        radii.iter().copied().enumerate().fold(
+            (0, 0.0),
+            |best, (i, r)| if r > best.1 { (i, r) } else { best },
+        );
+    if 2.0 * r >= 0.5 * side {
+        return Err(FoamError::BubbleTooLarge {
+            index,
+            diameter: 2.0 * r,
+            side,
+        }
+        .into());
+    }
+    Ok(())
+}
+
+/// A random overlap-free polydisperse foam of `n` bubbles at liquid fraction `phi` in a box
+/// of aspect ratio `aspect` = Lx/Ly (in [`ASPECT_RANGE`]): Lx = √(A·area), Ly = √(area/A)
+/// with area = Σπr²/(1 − φ). The protocol is that of the module docs; with `aspect` = 1 the
+/// result is bit for bit that of [`random_unjammed`].
+pub fn random_unjammed_in(
+    n: usize,
+    cv: Real,
+    phi: Real,
+    aspect: Real,
+    seed: u64,
+) -> Result<Foam, GenerateError> {
     if !(phi > 0.0 && phi < 1.0) {
         return Err(FoamError::BadLiquidFraction(phi).into());
     }
+    check_aspect(aspect)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let radii = lognormal_radii(n, cv, &mut rng)?;
     let disk_area: Real = radii.iter().map(|r| PI * r * r).sum();
-    let side_at = |liquid: Real| (disk_area / (1.0 - liquid)).sqrt();
+    let sides_at = |liquid: Real| box_sides(disk_area / (1.0 - liquid), aspect);
+    let (lx_end, ly_end) = sides_at(phi);
+    check_fits(lx_end, ly_end, &radii)?;
     let phi_start = phi.max(0.5);
-    let side0 = side_at(phi_start);
+    let (lx0, ly0) = sides_at(phi_start);
     let mut pos: Vec<Vec2> = (0..n)
-        .map(|_| Vec2::new(rng.random::<Real>() * side0, rng.random::<Real>() * side0))
+        .map(|_| Vec2::new(rng.random::<Real>() * lx0, rng.random::<Real>() * ly0))
         .collect();
     let steps = 10;
-    let mut side = side0;
+    let (mut lx, mut ly) = (lx0, ly0);
     let mut overlap = 0.0;
     for k in 1..=steps {
         let liquid = phi_start + (phi - phi_start) * k as Real / steps as Real;
-        let new_side = side_at(liquid);
+        let (new_lx, new_ly) = sides_at(liquid);
+        // Affine: both ratios are the same number up to rounding; scale each axis by its own.
+        let scale = Vec2::new(new_lx / lx, new_ly / ly);
         for p in pos.iter_mut() {
-            *p *= new_side / side;
+            *p *= scale;
         }
-        side = new_side;
-        let bx = PeriodicBox::new(side, side).map_err(FoamError::from)?;
+        (lx, ly) = (new_lx, new_ly);
+        let bx = PeriodicBox::new(lx, ly).map_err(FoamError::from)?;
         overlap = soft_disk_fire(&bx, &mut pos, &radii);
     }
     if overlap > 0.0 {
         return Err(GenerateError::Jammed(overlap));
     }
-    let bx = PeriodicBox::new(side, side).map_err(FoamError::from)?;
+    let bx = PeriodicBox::new(lx, ly).map_err(FoamError::from)?;
     let pos: Vec<Vec2> = pos.iter().map(|p| bx.wrap(*p)).collect();
     Ok(Foam::new(
         bx,
@@ -187,6 +277,459 @@ fn soft_disk_fire(bx: &PeriodicBox, pos: &mut [Vec2], true_radii: &[Real]) -> Re
         }
     }
     worst
+}
+
+/// Settings of the jamming protocol of [`jammed_packing`] (O'Hern, Silbert, Liu & Nagel,
+/// PRE 68, 011306 (2003), section II). Packing fractions are φ = Σπr²/(Lx Ly).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JammingProtocol {
+    /// Packing fraction of the random start, well below jamming. Default 0.5.
+    pub packing_start: Real,
+    /// First compression step Δφ. Default 1e-2: the start is compressed in steps of 0.01
+    /// until the first jammed state, then the bisection begins.
+    pub step_start: Real,
+    /// The protocol stops at the first jammed state after Δφ fell below this, so φ_J is
+    /// bracketed to within about `step_min`. Default 1e-6 (O'Hern et al. stop at a similar
+    /// resolution, once 1e-16 < V/N < 2e-16).
+    pub step_min: Real,
+    /// A minimised state with energy per particle V/N above this is jammed. Default 1e-16,
+    /// the threshold of O'Hern et al.
+    pub energy_threshold: Real,
+    /// FIRE has found a minimum when the largest net force on a disk is below this (units
+    /// ε/R0). Default 1e-14: a jammed state at V/N = 1e-16 has contact forces of order
+    /// √(2·1e-16)/σ ≈ 1e-8, so its forces are balanced to a part in 10^6.
+    pub force_tolerance: Real,
+    /// Cap on FIRE steps per minimisation; reaching it is [`GenerateError::JammingStalled`].
+    /// Default 2 000 000.
+    pub max_fire_steps: usize,
+    /// Cap on compression/decompression steps; reaching it is
+    /// [`GenerateError::JammingBisection`]. Default 400 (a run needs about 60).
+    pub max_steps: usize,
+}
+
+impl Default for JammingProtocol {
+    fn default() -> Self {
+        Self {
+            packing_start: 0.5,
+            step_start: 1e-2,
+            step_min: 1e-6,
+            energy_threshold: 1e-16,
+            force_tolerance: 1e-14,
+            max_fire_steps: 2_000_000,
+            max_steps: 400,
+        }
+    }
+}
+
+impl JammingProtocol {
+    fn check(&self) -> Result<(), GenerateError> {
+        let bad = |what: &'static str| Err(GenerateError::BadJammingProtocol(what));
+        if !(self.packing_start > 0.0 && self.packing_start < 0.9) {
+            return bad("packing_start must lie in (0, 0.9)");
+        }
+        if !(self.step_min > 0.0 && self.step_start > self.step_min && self.step_start < 0.1) {
+            return bad("the steps must satisfy 0 < step_min < step_start < 0.1");
+        }
+        if !(self.energy_threshold > 0.0 && self.energy_threshold.is_finite()) {
+            return bad("energy_threshold must be finite and > 0");
+        }
+        if !(self.force_tolerance > 0.0 && self.force_tolerance.is_finite()) {
+            return bad("force_tolerance must be finite and > 0");
+        }
+        if self.max_fire_steps == 0 || self.max_steps == 0 {
+            return bad("max_fire_steps and max_steps must be > 0");
+        }
+        Ok(())
+    }
+}
+
+/// A packing at the jamming point and how it was found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JammedPacking {
+    /// The barely jammed packing: its box gives φ_J (liquid fraction 1 − φ_J); the disks
+    /// overlap by tiny amounts (V/N just above the energy threshold).
+    pub foam: Foam,
+    pub stats: JammingStats,
+}
+
+/// What the jamming protocol measured and how much work it took.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JammingStats {
+    /// φ_J = Σπr²/(Lx Ly) of the returned (jammed) packing.
+    pub packing_fraction: Real,
+    /// The packing fraction of the last unjammed state, just below φ_J: the bracket.
+    pub packing_unjammed: Real,
+    /// Soft-disk energy per particle V/N of the returned packing (ε = 1).
+    pub energy_per_particle: Real,
+    /// Largest overlap 1 − d/(R_i + R_j) of the returned packing.
+    pub max_overlap: Real,
+    /// Overlapping pairs (contacts) of the returned packing.
+    pub contacts: usize,
+    /// Rattlers: disks left with fewer than 3 contacts when such disks are removed
+    /// recursively.
+    pub rattlers: usize,
+    /// Contacts among the non-rattlers.
+    pub contacts_nonrattler: usize,
+    /// Compression and decompression steps after the start.
+    pub steps: usize,
+    /// FIRE steps over all minimisations.
+    pub fire_steps: usize,
+}
+
+/// The outcome of one soft-disk energy minimisation ([`soft_disk_minimise`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SoftDiskMinimum {
+    /// Energy per particle V/N at the end (ε = 1).
+    pub energy_per_particle: Real,
+    /// Largest net force on a disk at the end.
+    pub max_force: Real,
+    /// V/N above the protocol's energy threshold.
+    pub jammed: bool,
+    /// Why the minimisation stopped.
+    pub stop: SoftDiskStop,
+    /// FIRE steps taken.
+    pub fire_steps: usize,
+}
+
+/// Why [`soft_disk_minimise`] stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SoftDiskStop {
+    /// No pair overlaps: V = 0 (unjammed).
+    NoOverlap,
+    /// (V + K)/N fell to the energy threshold (unjammed: FIRE does not let V + K grow, so
+    /// the minimum it is heading for lies below the threshold too).
+    EnergyVanishes,
+    /// The largest net force fell below the force tolerance (a minimum).
+    ForceBalanced,
+}
+
+/// The pair energy of soft harmonic disks, V_ij = ½ (1 − d/σ)² for d < σ = R_i + R_j and 0
+/// otherwise (O'Hern et al. 2003, eq. 1 with ε = 1, α = 2). Returns the pair energy and the
+/// force magnitude −dV/dd = (1 − d/σ)/σ, both 0 without overlap.
+pub fn soft_disk_pair(d: Real, sigma: Real) -> (Real, Real) {
+    if d < sigma {
+        let x = 1.0 - d / sigma;
+        (0.5 * x * x, x / sigma)
+    } else {
+        (0.0, 0.0)
+    }
+}
+
+/// Total soft-disk energy V = Σ_pairs V_ij ([`soft_disk_pair`]) and forces (into `force`)
+/// over the candidate pairs; returns (V, overlapping pairs).
+fn soft_disk_forces(
+    bx: &PeriodicBox,
+    pos: &[Vec2],
+    radii: &[Real],
+    pairs: &[CandidatePair],
+    force: &mut [Vec2],
+) -> (Real, usize) {
+    force.fill(Vec2::ZERO);
+    let mut energy = 0.0;
+    let mut overlapping = 0;
+    for p in pairs {
+        let (i, j) = (p.i as usize, p.j as usize);
+        let sigma = radii[i] + radii[j];
+        let d = bx.displacement(pos[i], pos[j], p.shift);
+        let d2 = d.length_squared();
+        if d2 >= sigma * sigma {
+            continue;
+        }
+        let dist = d2.sqrt();
+        let (e, f) = soft_disk_pair(dist, sigma);
+        // Coincident centres (measure zero for random starts): push apart along x.
+        let unit = if dist > 0.0 { d / dist } else { Vec2::X };
+        energy += e;
+        overlapping += 1;
+        force[i] -= f * unit;
+        force[j] += f * unit;
+    }
+    (energy, overlapping)
+}
+
+/// Soft-disk energy per particle V/N of a configuration ([`soft_disk_pair`], all pairs
+/// through the cell grid). The box must hold every disk with diameter below half its
+/// shorter side, so that each pair interacts through its minimum image only.
+pub fn soft_disk_energy_per_particle(bx: &PeriodicBox, pos: &[Vec2], radii: &[Real]) -> Real {
+    let mut pairs = Vec::new();
+    CellGrid::new().candidate_pairs(bx, pos, radii, 0.0, &mut pairs);
+    let mut force = vec![Vec2::ZERO; pos.len()];
+    soft_disk_forces(bx, pos, radii, &pairs, &mut force).0 / pos.len() as Real
+}
+
+/// Skin of the neighbour list of the soft-disk minimisation (R0 units).
+const SOFT_DISK_SKIN: Real = 0.3;
+
+/// Minimise the soft-disk energy ([`soft_disk_pair`]) of `pos` in `bx` at fixed radii by
+/// FIRE 2.0 (Bitzek et al., PRL 97, 170201 (2006); Guénolé et al., Comput. Mater. Sci. 175,
+/// 109584 (2020), algorithm 2 with the semi-implicit Euler integrator and its parameters
+/// N_delay = 20, f_inc = 1.1, f_dec = 0.5, α0 = 0.25, f_α = 0.99, Δt_max = 10 Δt0,
+/// Δt_min = Δt0/50), unit masses, Δt_max = R_min. That is below the stability limit of the
+/// Euler step, Δt < 2/ω_max: a disk with z ≤ 6 contacts of stiffness V'' = 1/σ² ≤
+/// 1/(2 R_min)² has ω_max² ≤ 2 z /(2 R_min)², so 2/ω_max ≥ 1.15 R_min. A Δt_max above the
+/// limit (2 R_min was tried) makes FIRE restart every few steps and was 10–20 times slower
+/// near jamming.
+///
+/// Stops ([`SoftDiskStop`]) when no pair overlaps or (V + K)/N ≤ `energy_threshold`
+/// (unjammed: the mechanical energy V + K, K = ½ Σ v², does not grow under FIRE up to the
+/// integration error, so the minimum it heads for lies below the threshold too); when the
+/// largest net force is below `force_tolerance` (a minimum: jammed if V/N >
+/// `energy_threshold`). Neighbours: a [`NeighbourList`] with skin 0.3 R0. Reaching
+/// `max_fire_steps` is [`GenerateError::JammingStalled`].
+pub fn soft_disk_minimise(
+    bx: &PeriodicBox,
+    pos: &mut [Vec2],
+    radii: &[Real],
+    protocol: &JammingProtocol,
+) -> Result<SoftDiskMinimum, GenerateError> {
+    let mut list = NeighbourList::new(SOFT_DISK_SKIN);
+    minimise_with(bx, pos, radii, protocol, &mut list)
+}
+
+fn minimise_with(
+    bx: &PeriodicBox,
+    pos: &mut [Vec2],
+    radii: &[Real],
+    protocol: &JammingProtocol,
+    list: &mut NeighbourList,
+) -> Result<SoftDiskMinimum, GenerateError> {
+    const N_DELAY: usize = 20;
+    const F_INC: Real = 1.1;
+    const F_DEC: Real = 0.5;
+    const ALPHA0: Real = 0.25;
+    const F_ALPHA: Real = 0.99;
+    let n = pos.len();
+    let nf = n as Real;
+    let r_min = radii.iter().copied().fold(Real::INFINITY, Real::min);
+    let dt_max = r_min;
+    let (dt0, dt_min) = (dt_max / 10.0, dt_max / 500.0);
+    let mut force = vec![Vec2::ZERO; n];
+    let mut vel = vec![Vec2::ZERO; n];
+    let (mut dt, mut alpha) = (dt0, ALPHA0);
+    let mut positive = 0usize;
+    let mut step = 0usize;
+    loop {
+        list.update(bx, pos, radii, 0.0);
+        let (energy, overlapping) = soft_disk_forces(bx, pos, radii, list.pairs(), &mut force);
+        let max_f2 = force
+            .iter()
+            .map(|f| f.length_squared())
+            .fold(0.0, Real::max);
+        let kinetic = 0.5 * vel.iter().map(|v| v.length_squared()).sum::<Real>();
+        let e = energy / nf;
+        let m = (energy + kinetic) / nf;
+        let stop = if overlapping == 0 {
+            Some(SoftDiskStop::NoOverlap)
+        } else if m <= protocol.energy_threshold {
+            Some(SoftDiskStop::EnergyVanishes)
+        } else if max_f2 < protocol.force_tolerance * protocol.force_tolerance {
+            Some(SoftDiskStop::ForceBalanced)
+        } else {
+            None
+        };
+        if let Some(stop) = stop {
+            let jammed = stop == SoftDiskStop::ForceBalanced && e > protocol.energy_threshold;
+            return Ok(SoftDiskMinimum {
+                energy_per_particle: e,
+                max_force: max_f2.sqrt(),
+                jammed,
+                stop,
+                fire_steps: step,
+            });
+        }
+        if step >= protocol.max_fire_steps {
+            return Err(GenerateError::JammingStalled {
+                packing: radii.iter().map(|r| PI * r * r).sum::<Real>() / bx.area(),
+                fire_steps: step,
+                energy_per_particle: e,
+                max_force: max_f2.sqrt(),
+            });
+        }
+        step += 1;
+        let power: Real = force.iter().zip(&vel).map(|(f, v)| f.dot(*v)).sum();
+        if power > 0.0 {
+            positive += 1;
+            if positive > N_DELAY {
+                dt = (dt * F_INC).min(dt_max);
+                alpha *= F_ALPHA;
+            }
+        } else {
+            positive = 0;
+            // FIRE 2.0: no Δt decrease during the first N_delay steps ("initial delay").
+            if step > N_DELAY {
+                dt = (dt * F_DEC).max(dt_min);
+            }
+            alpha = ALPHA0;
+            for (p, v) in pos.iter_mut().zip(vel.iter_mut()) {
+                *p -= 0.5 * dt * *v;
+                *v = Vec2::ZERO;
+            }
+        }
+        for (v, f) in vel.iter_mut().zip(&force) {
+            *v += dt * *f;
+        }
+        let vn = vel.iter().map(|v| v.length_squared()).sum::<Real>().sqrt();
+        let fnorm = force
+            .iter()
+            .map(|f| f.length_squared())
+            .sum::<Real>()
+            .sqrt();
+        if fnorm > 0.0 {
+            for (v, f) in vel.iter_mut().zip(&force) {
+                *v = (1.0 - alpha) * *v + alpha * vn / fnorm * *f;
+            }
+        }
+        for (p, v) in pos.iter_mut().zip(&vel) {
+            *p += dt * *v;
+        }
+    }
+}
+
+/// Contacts (overlapping pairs), rattlers and contacts among non-rattlers of a soft-disk
+/// configuration, and its largest relative overlap 1 − d/σ. Rattlers: disks with fewer than
+/// d + 1 = 3 contacts, removed recursively (a disk needs 3 contacts not in one half plane to
+/// be held; O'Hern et al. 2003, section III).
+fn contact_census(bx: &PeriodicBox, pos: &[Vec2], radii: &[Real]) -> (usize, usize, usize, Real) {
+    let mut pairs = Vec::new();
+    CellGrid::new().candidate_pairs(bx, pos, radii, 0.0, &mut pairs);
+    let mut max_overlap: Real = 0.0;
+    for p in &pairs {
+        let (i, j) = (p.i as usize, p.j as usize);
+        let d = bx.displacement(pos[i], pos[j], p.shift).length();
+        max_overlap = max_overlap.max(1.0 - d / (radii[i] + radii[j]));
+    }
+    let n = pos.len();
+    let mut alive = vec![true; n];
+    let mut degree = vec![0usize; n];
+    loop {
+        degree.fill(0);
+        for p in &pairs {
+            let (i, j) = (p.i as usize, p.j as usize);
+            if alive[i] && alive[j] {
+                degree[i] += 1;
+                degree[j] += 1;
+            }
+        }
+        let mut removed = false;
+        for k in 0..n {
+            if alive[k] && degree[k] < 3 {
+                alive[k] = false;
+                removed = true;
+            }
+        }
+        if !removed {
+            break;
+        }
+    }
+    let rattlers = alive.iter().filter(|a| !**a).count();
+    let kept = pairs
+        .iter()
+        .filter(|p| alive[p.i as usize] && alive[p.j as usize])
+        .count();
+    (pairs.len(), rattlers, kept, max_overlap)
+}
+
+/// A packing of `n` soft disks (radii from [`lognormal_radii`], mean 1, CV `cv`) at the
+/// jamming point, in a box of aspect ratio `aspect` = Lx/Ly, by the protocol of O'Hern et
+/// al. (PRE 68, 011306 (2003), section II):
+///
+/// 1. uniformly random centres at packing fraction `packing_start`;
+/// 2. minimise the soft-disk energy V = Σ ½ (1 − d/σ)² ([`soft_disk_minimise`]); a state is
+///    jammed if V/N > `energy_threshold` after minimisation;
+/// 3. compress (unjammed) or decompress (jammed) affinely by Δφ, starting at
+///    `step_start`, and minimise again; halve Δφ each time the state switches between
+///    jammed and unjammed;
+/// 4. stop at the first jammed state once Δφ < `step_min`.
+///
+/// The returned packing is that barely jammed state: φ_J is its packing fraction, known to
+/// within about `step_min` (the last unjammed state is `stats.packing_unjammed`).
+/// Deterministic for a seed (ChaCha8). Errors: bad settings, a box too small for the
+/// largest disk, a minimisation that stalls, or too many steps — never a hang.
+pub fn jammed_packing(
+    n: usize,
+    cv: Real,
+    aspect: Real,
+    seed: u64,
+    protocol: &JammingProtocol,
+) -> Result<JammedPacking, GenerateError> {
+    protocol.check()?;
+    check_aspect(aspect)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let radii = lognormal_radii(n, cv, &mut rng)?;
+    Bubbles::new(vec![Vec2::ZERO; n], radii.clone()).map_err(FoamError::from)?;
+    let disk_area: Real = radii.iter().map(|r| PI * r * r).sum();
+    let sides_at = |packing: Real| box_sides(disk_area / packing, aspect);
+    // No disordered packing of these disks reaches the hexagonal π/(2√3) ≈ 0.907: check the
+    // box there once, so that every box of the protocol holds the disks.
+    let (lx_dense, ly_dense) = sides_at(PI / (2.0 * 3f64.sqrt()));
+    check_fits(lx_dense, ly_dense, &radii)?;
+
+    let mut packing = protocol.packing_start;
+    let (mut lx, mut ly) = sides_at(packing);
+    let mut pos: Vec<Vec2> = (0..n)
+        .map(|_| Vec2::new(rng.random::<Real>() * lx, rng.random::<Real>() * ly))
+        .collect();
+    let mut list = NeighbourList::new(SOFT_DISK_SKIN);
+    let mut bx = PeriodicBox::new(lx, ly).map_err(FoamError::from)?;
+    let first = minimise_with(&bx, &mut pos, &radii, protocol, &mut list)?;
+    let mut fire_steps = first.fire_steps;
+    let mut jammed = first.jammed;
+    let mut energy = first.energy_per_particle;
+    let mut packing_unjammed = if jammed { Real::NAN } else { packing };
+    let mut dphi = protocol.step_start;
+    let mut steps = 0;
+    while !(jammed && dphi < protocol.step_min) {
+        if steps >= protocol.max_steps {
+            return Err(GenerateError::JammingBisection {
+                steps,
+                packing,
+                step: dphi,
+            });
+        }
+        steps += 1;
+        packing += if jammed { -dphi } else { dphi };
+        if !(packing > 0.0 && packing < 1.0) {
+            return Err(GenerateError::JammingBisection {
+                steps,
+                packing,
+                step: dphi,
+            });
+        }
+        let (new_lx, new_ly) = sides_at(packing);
+        let scale = Vec2::new(new_lx / lx, new_ly / ly);
+        for p in pos.iter_mut() {
+            *p = bx.wrap(*p) * scale;
+        }
+        (lx, ly) = (new_lx, new_ly);
+        bx = PeriodicBox::new(lx, ly).map_err(FoamError::from)?;
+        let m = minimise_with(&bx, &mut pos, &radii, protocol, &mut list)?;
+        fire_steps += m.fire_steps;
+        if m.jammed != jammed {
+            dphi *= 0.5;
+        }
+        jammed = m.jammed;
+        energy = m.energy_per_particle;
+        if !jammed {
+            packing_unjammed = packing;
+        }
+    }
+    let pos: Vec<Vec2> = pos.iter().map(|p| bx.wrap(*p)).collect();
+    let (contacts, rattlers, contacts_nonrattler, max_overlap) = contact_census(&bx, &pos, &radii);
+    let foam = Foam::new(bx, Bubbles::new(pos, radii).map_err(FoamError::from)?)?;
+    Ok(JammedPacking {
+        stats: JammingStats {
+            packing_fraction: disk_area / bx.area(),
+            packing_unjammed,
+            energy_per_particle: energy,
+            max_overlap,
+            contacts,
+            rattlers,
+            contacts_nonrattler,
+            steps,
+            fire_steps,
+        },
+        foam,
+    })
 }
 
 #[cfg(test)]
