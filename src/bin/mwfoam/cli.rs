@@ -142,26 +142,38 @@ pub struct InputArgs {
 
 #[derive(Debug, Args)]
 #[command(
-    about = "Generate a random overlap-free polydisperse foam (extended XYZ)",
+    about = "Generate a random overlap-free polydisperse foam, or one at the jamming point (extended XYZ)",
     long_about = format!("\
 Generate a random, unjammed, overlap-free configuration of N bubbles at liquid fraction φ
-and write it as extended XYZ (OVITO opens it with the box and radii; a `.json` output path
-writes an mwfoam state instead).
+(or, with --jammed, a packing at the jamming point) and write it as extended XYZ (OVITO opens
+it with the box and radii; a `.json` output path writes an mwfoam state instead).
 
 Radii: log-normal, shifted and scaled so that the sample has mean exactly 1 (= R0) and
-coefficient of variation exactly P. Centres: uniformly random in a square box at φ = 0.5,
-compressed affinely to the target φ in ten steps, each followed by a soft-disk relaxation
-(FIRE) until every pair is at least 1e-3 R0 apart. Works for φ comfortably above jamming
-(φ ≳ 0.17); deterministic for a seed. Reports N, the box, the CV and the paper's
-polydispersity formula on stderr.
+coefficient of variation exactly P. Box: Lx/Ly = A (--aspect, in [0.1, 10]), Lx = √(A·area),
+Ly = √(area/A), area = Σπr²/(1 − φ). Centres: uniformly random at φ = 0.5, compressed
+affinely to the target φ in ten steps, each followed by a soft-disk relaxation (FIRE) until
+every pair is at least 1e-3 R0 apart. Works for φ comfortably above jamming (φ ≳ 0.17);
+deterministic for a seed. Reports N, the box, the CV and the paper's polydispersity formula
+on stderr.
 
---jammed (a hard-disk packing exactly at the jamming point, O'Hern et al. 2003) and
---aspect other than 1 are accepted but not implemented yet: they exit with code 2.
+--jammed (no --phi): the protocol of O'Hern, Silbert, Liu & Nagel, PRE 68, 011306 (2003).
+Soft disks with pair energy V = ½ (1 − d/(R_i + R_j))² start at random positions at packing
+fraction 0.5; the energy is minimised (FIRE), and the packing is compressed while the
+minimum has V/N ≤ 1e-16 and decompressed while V/N > 1e-16 (jammed), starting with steps of
+0.01 and halving the step at every switch, until the step is below 1e-6. The result is the
+barely jammed packing (overlaps ~1e-7 of a diameter): its packing fraction φ_J = Σπr²/(Lx Ly)
+is known to ~1e-6; its liquid fraction 1 − φ_J is the `phi` of the output. Reports φ_J,
+1 − φ_J, the contacts and rattlers on stderr and in the XYZ comment (packing_fraction,
+packing_unjammed, soft_disk_energy_per_particle, soft_disk_contacts, soft_disk_rattlers).
+For CV 0.2 the mean φ_J is 0.835 (N = 64) and 0.841 (N = 256), in 0.2 s and 2 s per packing
+(docs/generate.md).
 
 {UNITS}
 
-Example:
-  mwfoam generate --n 100 --polydispersity 0.2 --phi 0.18 --seed 1 -o start.xyz")
+Examples:
+  mwfoam generate --n 100 --polydispersity 0.2 --phi 0.18 --seed 1 -o start.xyz
+  mwfoam generate --n 100 --polydispersity 0.2 --phi 0.18 --aspect 2 --seed 1 -o wide.xyz
+  mwfoam generate --n 256 --polydispersity 0.2 --jammed --seed 1 -o jammed.xyz")
 )]
 pub struct GenerateArgs {
     /// Number of bubbles N (≥ 2).
@@ -171,16 +183,17 @@ pub struct GenerateArgs {
     #[arg(long, value_name = "P", value_parser = polydispersity)]
     pub polydispersity: f64,
     /// Target liquid fraction φ = 1 − Σπr²/(Lx Ly), in (0, 1); ≳ 0.17 for an unjammed start.
-    #[arg(long, value_name = "PHI", value_parser = liquid_fraction, required_unless_present = "jammed")]
+    /// Not with --jammed (the jamming point sets φ).
+    #[arg(long, value_name = "PHI", value_parser = liquid_fraction, required_unless_present = "jammed", conflicts_with = "jammed")]
     pub phi: Option<f64>,
     /// Random seed (the configuration is a deterministic function of it).
     #[arg(long, value_name = "S")]
     pub seed: u64,
-    /// Box aspect ratio Lx/Ly. Only 1 (square) is implemented yet.
+    /// Box aspect ratio Lx/Ly, in [0.1, 10].
     #[arg(long, value_name = "A", default_value_t = 1.0, value_parser = positive)]
     pub aspect: f64,
-    /// Produce a jammed hard-disk packing at the jamming point instead (NOT IMPLEMENTED YET:
-    /// exits with code 2).
+    /// Produce a packing at the jamming point (O'Hern et al. 2003) instead: φ_J is found by
+    /// compressing and decompressing soft disks, so --phi is not given.
     #[arg(long)]
     pub jammed: bool,
     /// Output file: extended XYZ (`.xyz`), or an mwfoam JSON state (`.json`).

@@ -1,38 +1,31 @@
-//! `mwfoam generate`: a random unjammed configuration, written as extended XYZ or a state.
+//! `mwfoam generate`: a random unjammed configuration, or a packing at the jamming point,
+//! written as extended XYZ or a state.
 
 use crate::cli::GenerateArgs;
 use crate::util::{command_line, CliError};
 use mwfoam::foam::Foam;
-use mwfoam::generate::random_unjammed;
+use mwfoam::generate::{jammed_packing, random_unjammed_in, JammingProtocol};
 use mwfoam::io::{self, fmt_real, StateRecord};
 use mwfoam::solver::SolverParams;
 use std::path::Path;
+use std::time::Instant;
 
 pub fn run(a: &GenerateArgs) -> Result<(), CliError> {
-    if a.jammed {
-        return Err(CliError::NotImplemented(
-            "--jammed (a hard-disk packing at the jamming point, O'Hern et al. 2003); generate \
-             an unjammed foam with --phi instead"
-                .into(),
-        ));
-    }
-    if a.aspect != 1.0 {
-        return Err(CliError::NotImplemented(format!(
-            "--aspect {}: only square boxes (--aspect 1) are generated so far",
-            a.aspect
-        )));
-    }
     if a.n < 2 {
         return Err(CliError::Input(format!(
             "--n {}: a foam needs at least 2 bubbles",
             a.n
         )));
     }
+    if a.jammed {
+        return run_jammed(a);
+    }
     let phi = a.phi.expect("clap requires --phi without --jammed");
-    let foam = random_unjammed(a.n, a.polydispersity, phi, a.seed).map_err(|e| {
+    let foam = random_unjammed_in(a.n, a.polydispersity, phi, a.aspect, a.seed).map_err(|e| {
         CliError::Input(format!(
-            "cannot generate {} bubbles at φ = {phi} with polydispersity {} (seed {}): {e}",
-            a.n, a.polydispersity, a.seed
+            "cannot generate {} bubbles at φ = {phi} with polydispersity {}, aspect {} (seed \
+             {}): {e}",
+            a.n, a.polydispersity, a.aspect, a.seed
         ))
     })?;
     write_configuration(&a.output, &foam, a.seed, a.polydispersity, command_line())?;
@@ -53,6 +46,67 @@ pub fn run(a: &GenerateArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// `--jammed`: the O'Hern et al. (2003) protocol with its default settings.
+fn run_jammed(a: &GenerateArgs) -> Result<(), CliError> {
+    let start = Instant::now();
+    let protocol = JammingProtocol::default();
+    let j = jammed_packing(a.n, a.polydispersity, a.aspect, a.seed, &protocol).map_err(|e| {
+        CliError::Input(format!(
+            "cannot generate a jammed packing of {} bubbles with polydispersity {}, aspect {} \
+             (seed {}): {e}",
+            a.n, a.polydispersity, a.aspect, a.seed
+        ))
+    })?;
+    let s = &j.stats;
+    let extra = vec![
+        ("generator", "jammed_ohern2003".to_string()),
+        ("packing_fraction", fmt_real(s.packing_fraction)),
+        ("packing_unjammed", fmt_real(s.packing_unjammed)),
+        (
+            "soft_disk_energy_per_particle",
+            fmt_real(s.energy_per_particle),
+        ),
+        ("soft_disk_contacts", s.contacts.to_string()),
+        ("soft_disk_rattlers", s.rattlers.to_string()),
+    ];
+    write_configuration_as(
+        &a.output,
+        &j.foam,
+        a.seed,
+        a.polydispersity,
+        command_line(),
+        extra,
+    )?;
+    let bx = j.foam.periodic_box();
+    let b = j.foam.bubbles();
+    let live = a.n - s.rattlers;
+    eprintln!(
+        "generate --jammed: N = {}, box {:.4} × {:.4} R0, packing fraction φ_J = {:.7} (last \
+         unjammed {:.7}), liquid fraction 1 − φ_J = {:.7}, soft-disk V/N = {:.2e}, {} contacts \
+         ({} among {} non-rattlers, {} rattlers), polydispersity CV = {:.4} (paper's formula \
+         {:.4}), {} compression steps, {} FIRE steps, {:.1} s, seed {} → {}",
+        j.foam.len(),
+        bx.lx(),
+        bx.ly(),
+        s.packing_fraction,
+        s.packing_unjammed,
+        j.foam.liquid_fraction(),
+        s.energy_per_particle,
+        s.contacts,
+        s.contacts_nonrattler,
+        live,
+        s.rattlers,
+        b.polydispersity_cv(),
+        b.polydispersity_paper(),
+        s.steps,
+        s.fire_steps,
+        start.elapsed().as_secs_f64(),
+        a.seed,
+        a.output.display()
+    );
+    Ok(())
+}
+
 /// Write a generated foam: a JSON state for `.json`, extended XYZ otherwise, recording the
 /// generator, its settings, the seed and `command` (the command line that made it).
 pub fn write_configuration(
@@ -61,6 +115,20 @@ pub fn write_configuration(
     seed: u64,
     target_cv: f64,
     command: String,
+) -> Result<(), CliError> {
+    let extra = vec![("generator", "random_unjammed".to_string())];
+    write_configuration_as(path, foam, seed, target_cv, command, extra)
+}
+
+/// [`write_configuration`] with the generator's own comment fields `extra` (XYZ only; a
+/// JSON state records the seed and the command, and the box gives φ).
+fn write_configuration_as(
+    path: &Path,
+    foam: &Foam,
+    seed: u64,
+    target_cv: f64,
+    command: String,
+    mut extra: Vec<(&str, String)>,
 ) -> Result<(), CliError> {
     let is_json = path
         .extension()
@@ -77,15 +145,14 @@ pub fn write_configuration(
         io::write_state(path, &rec)?;
     } else {
         let b = foam.bubbles();
-        let extra = [
-            ("generator", "random_unjammed".to_string()),
+        extra.extend([
             ("radius_distribution", "lognormal".to_string()),
             ("polydispersity_target", fmt_real(target_cv)),
             ("polydispersity_cv", fmt_real(b.polydispersity_cv())),
             ("polydispersity_paper", fmt_real(b.polydispersity_paper())),
             ("seed", seed.to_string()),
             ("command", command),
-        ];
+        ]);
         io::write_xyz(path, foam, &extra)?;
     }
     Ok(())
