@@ -289,8 +289,9 @@ pub struct JammingProtocol {
     /// until the first jammed state, then the bisection begins.
     pub step_start: Real,
     /// The protocol stops at the first jammed state after Δφ fell below this, so φ_J is
-    /// bracketed to within about `step_min`. Default 1e-6 (O'Hern et al. stop at a similar
-    /// resolution, once 1e-16 < V/N < 2e-16).
+    /// bracketed to within about `step_min`. Default 1e-6. (O'Hern et al. go on until
+    /// 1e-16 < V/N < 2e-16, which pins φ_J more finely than any use here needs; at 1e-6
+    /// the returned V/N lies between 1e-16 and about 1e-13.)
     pub step_min: Real,
     /// A minimised state with energy per particle V/N above this is jammed. Default 1e-16,
     /// the threshold of O'Hern et al.
@@ -383,7 +384,8 @@ pub struct SoftDiskMinimum {
     pub energy_per_particle: Real,
     /// Largest net force on a disk at the end.
     pub max_force: Real,
-    /// V/N above the protocol's energy threshold.
+    /// Stopped at a minimum ([`SoftDiskStop::ForceBalanced`]) with V/N above the
+    /// protocol's energy threshold.
     pub jammed: bool,
     /// Why the minimisation stopped.
     pub stop: SoftDiskStop,
@@ -447,16 +449,6 @@ fn soft_disk_forces(
     (energy, overlapping)
 }
 
-/// Soft-disk energy per particle V/N of a configuration ([`soft_disk_pair`], all pairs
-/// through the cell grid). The box must hold every disk with diameter below half its
-/// shorter side, so that each pair interacts through its minimum image only.
-pub fn soft_disk_energy_per_particle(bx: &PeriodicBox, pos: &[Vec2], radii: &[Real]) -> Real {
-    let mut pairs = Vec::new();
-    CellGrid::new().candidate_pairs(bx, pos, radii, 0.0, &mut pairs);
-    let mut force = vec![Vec2::ZERO; pos.len()];
-    soft_disk_forces(bx, pos, radii, &pairs, &mut force).0 / pos.len() as Real
-}
-
 /// Skin of the neighbour list of the soft-disk minimisation (R0 units).
 const SOFT_DISK_SKIN: Real = 0.3;
 
@@ -475,13 +467,18 @@ const SOFT_DISK_SKIN: Real = 0.3;
 /// integration error, so the minimum it heads for lies below the threshold too); when the
 /// largest net force is below `force_tolerance` (a minimum: jammed if V/N >
 /// `energy_threshold`). Neighbours: a [`NeighbourList`] with skin 0.3 R0. Reaching
-/// `max_fire_steps` is [`GenerateError::JammingStalled`].
+/// `max_fire_steps` is [`GenerateError::JammingStalled`]; a bad `protocol` is
+/// [`GenerateError::BadJammingProtocol`].
+///
+/// # Panics
+/// If `pos` and `radii` differ in length (as [`NeighbourList::update`]).
 pub fn soft_disk_minimise(
     bx: &PeriodicBox,
     pos: &mut [Vec2],
     radii: &[Real],
     protocol: &JammingProtocol,
 ) -> Result<SoftDiskMinimum, GenerateError> {
+    protocol.check()?;
     let mut list = NeighbourList::new(SOFT_DISK_SKIN);
     minimise_with(bx, pos, radii, protocol, &mut list)
 }
