@@ -158,7 +158,10 @@ fn relax_vs_n(c: &mut Criterion<Clock>) {
                     )
                 })
                 .collect();
-            eprintln!("[relax] iterations at φ = {phi}, N = {n}: {}", line.join(", "));
+            eprintln!(
+                "[relax] iterations at φ = {phi}, N = {n}: {}",
+                line.join(", ")
+            );
         }
     }
     group.finish();

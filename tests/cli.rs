@@ -423,24 +423,6 @@ fn bad_input_fails_with_one_line_naming_the_problem() {
         &["--from", "0"],
     );
     assert!(!out.exists());
-    // Not implemented yet: exit code 2.
-    let xyz = dir.path("j.xyz");
-    let code = fails(
-        &[
-            "generate",
-            "--n",
-            "10",
-            "--polydispersity",
-            "0.2",
-            "--seed",
-            "1",
-            "--jammed",
-            "-o",
-            s(&xyz),
-        ],
-        &["not implemented", "--jammed"],
-    );
-    assert_eq!(code, 2);
 }
 
 /// The demo's deterministic data: member tables without the wall-time column, and the

@@ -4,8 +4,7 @@
 //! `analyse`, `render`, `hexagonal`, `two-bubble` and `demo`.
 //! Logs and progress go to stderr, data to files (written atomically through `mwfoam::io`).
 //! Errors end the process with a non-zero exit code and one line on stderr naming the
-//! problem: 1 for bad input or a failed run, 2 for a bad command line or a feature that is
-//! not implemented yet. A `sweep`, `ensemble` or `demo` stopped cleanly (everything finished
+//! problem: 1 for bad input or a failed run, 2 for a bad command line. A `sweep`, `ensemble` or `demo` stopped cleanly (everything finished
 //! is on disk, a rerun resumes) ends with one line saying what was finished and how to resume,
 //! and exit code 130 (SIGINT), 143 (SIGTERM) or 124 (`--max-walltime`): see [`util::Stop`].
 

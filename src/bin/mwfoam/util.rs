@@ -15,8 +15,6 @@ pub enum CliError {
     Io(IoError),
     /// Bad input or settings (exit code 1).
     Input(String),
-    /// A feature that is accepted on the command line but not implemented yet (exit code 2).
-    NotImplemented(String),
     /// The run stopped cleanly before its end (a signal or `--max-walltime`): everything
     /// finished is on disk and a rerun resumes. `message` says what was finished and how to
     /// resume (empty until the command fills it in).
@@ -27,7 +25,6 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             CliError::Io(_) | CliError::Input(_) => 1,
-            CliError::NotImplemented(_) => 2,
             CliError::Stopped { cause, .. } => cause.exit_code(),
         }
     }
@@ -211,7 +208,6 @@ impl fmt::Display for CliError {
         match self {
             CliError::Io(e) => write!(f, "{e}"),
             CliError::Input(s) => f.write_str(s),
-            CliError::NotImplemented(s) => write!(f, "not implemented yet: {s}"),
             CliError::Stopped { cause, message } if message.is_empty() => write!(f, "{cause}"),
             CliError::Stopped { cause, message } => write!(f, "{cause}: {message}"),
         }
