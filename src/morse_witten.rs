@@ -39,6 +39,19 @@ pub fn g_between(u: Vec2, v: Vec2) -> Real {
     (PI - t) * sin_abs - 0.5 * cos - 1.0
 }
 
+/// g(θ_u − θ_v) of eq. (2) for two unit vectors whose direction angles are known: |Δθ| from
+/// `difference` = θ_u − θ_v (any value in (−2π, 2π)), |sin Δθ| and cos Δθ from the cross and
+/// dot products. No transcendental call: the hot loops compute one `atan2` per contact and
+/// take every angle between two contacts by subtraction.
+#[inline]
+pub fn g_from_angle(difference: Real, u: Vec2, v: Vec2) -> Real {
+    let mut t = difference.abs();
+    if t > PI {
+        t = 2.0 * PI - t;
+    }
+    (PI - t) * u.perp_dot(v).abs() - 0.5 * u.dot(v) - 1.0
+}
+
 /// dg/dθ of eq. (2) at θ = angle(u) − angle(v) (wrapped to (−π, π]), from the dot and cross
 /// products: g'(θ) = sgn θ (π − |θ|) cos θ − ½ sin θ. g has a kink at θ = 0 (g'(0±) = ±π),
 /// where this returns 0; the slots of one bubble never sit at the same angle.
@@ -146,6 +159,18 @@ mod tests {
         assert!(integrate(g).abs() < 1e-12);
         assert!(integrate(|t| g(t) * t.cos()).abs() < 1e-12);
         assert!(integrate(|t| g(t) * t.sin()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn g_from_angle_equals_g() {
+        let dir = |t: Real| Vec2::new(t.cos(), t.sin());
+        for k in 0..500 {
+            let a = -PI + 2.0 * PI * ((k * 37) % 500) as Real / 500.0 + 1e-3;
+            let b = -PI + 2.0 * PI * ((k * 91) % 500) as Real / 500.0 + 2e-3;
+            let (u, v) = (dir(a), dir(b));
+            assert!((g_from_angle(a - b, u, v) - g(a - b)).abs() < 1e-12);
+            assert!((g_from_angle(a - b, u, v) - g_between(u, v)).abs() < 1e-12);
+        }
     }
 
     #[test]

@@ -25,22 +25,11 @@
 
 use crate::contacts::{ContactStore, Side};
 use crate::math::Real;
-use crate::morse_witten::quadratic_coefficient;
+use crate::morse_witten::{g_from_angle, quadratic_coefficient};
 use std::f64::consts::PI;
 
 /// g(0) = −3/2 (eq. 3).
 const G_AT_ZERO: Real = -1.5;
-
-/// g(Δθ) of eq. (2) for Δθ = `difference` of two slot angles, with |sin Δθ| and cos Δθ taken
-/// from the two unit vectors (dot and cross products) rather than from `sin`/`cos` calls.
-#[inline]
-fn g_from_parts(difference: Real, u: crate::math::Vec2, v: crate::math::Vec2) -> Real {
-    let mut t = difference.abs();
-    if t > PI {
-        t = 2.0 * PI - t;
-    }
-    (PI - t) * u.perp_dot(v).abs() - 0.5 * u.dot(v) - 1.0
-}
 
 /// Why the force solve at fixed centres failed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -141,7 +130,7 @@ impl ForceSolver {
                 let ua = cs.slot_direction(slots.start + a);
                 for b in a + 1..deg {
                     let ub = cs.slot_direction(slots.start + b);
-                    let v = scale * g_from_parts(self.angle[a] - self.angle[b], ua, ub);
+                    let v = scale * g_from_angle(self.angle[a] - self.angle[b], ua, ub);
                     blk[a * deg + b] = v;
                     blk[b * deg + a] = v;
                 }

@@ -89,7 +89,7 @@ use crate::contacts::ContactStore;
 use crate::foam::Foam;
 use crate::grid::NeighbourList;
 use crate::math::{IVec2, Real, Vec2};
-use crate::morse_witten::{g_between, overlap_eq17, quadratic_coefficient, G_ABS_MAX};
+use crate::morse_witten::{g_from_angle, overlap_eq17, quadratic_coefficient, G_ABS_MAX};
 use crate::space::PeriodicBox;
 use std::f64::consts::PI;
 
@@ -132,6 +132,8 @@ struct Network {
     shift: Vec<IVec2>,
     /// Unit vector from c_i towards the image of c_j.
     normal: Vec<Vec2>,
+    /// Its direction angle in (−π, π] (one `atan2` per contact and iteration).
+    angle: Vec<Real>,
     distance: Vec<Real>,
     /// The single (averaged) force of step 5.
     force: Vec<Real>,
@@ -169,6 +171,10 @@ macro_rules! each_field {
         }
         {
             let $v = &mut $net.normal;
+            $body;
+        }
+        {
+            let $v = &mut $net.angle;
             $body;
         }
         {
@@ -219,6 +225,7 @@ impl Network {
             net.j.push(j);
             net.shift.push(IVec2::new(sx, sy));
             net.normal.push(Vec2::ZERO);
+            net.angle.push(0.0);
             net.distance.push(0.0);
             net.force.push(cs.force[c]);
             let (a, b) = (cs.x_ij[c], cs.x_ji[c]);
@@ -252,6 +259,7 @@ impl Network {
             }
             self.distance[c] = len;
             self.normal[c] = d / len;
+            self.angle[c] = d.y.atan2(d.x);
         }
         Ok(())
     }
@@ -299,6 +307,16 @@ impl Network {
         }
     }
 
+    /// Direction angle of [`Self::slot_direction`], in (−π, π].
+    fn slot_angle(&self, s: usize) -> Real {
+        let a = self.angle[self.slot_contact[s] as usize];
+        match (self.slot_is_i[s], a > 0.0) {
+            (true, _) => a,
+            (false, true) => a - PI,
+            (false, false) => a + PI,
+        }
+    }
+
     fn slot_partner(&self, s: usize) -> usize {
         let c = self.slot_contact[s] as usize;
         if self.slot_is_i[s] {
@@ -310,10 +328,12 @@ impl Network {
 
     /// ρ_b(u) of eqs. (1)–(2) with the current forces.
     fn rho(&self, b: usize, radius: Real, u: Vec2) -> Real {
+        let theta = u.y.atan2(u.x);
         let sum: Real = self
             .slots(b)
             .map(|s| {
-                self.force[self.slot_contact[s] as usize] * g_between(u, self.slot_direction(s))
+                let g = g_from_angle(theta - self.slot_angle(s), u, self.slot_direction(s));
+                self.force[self.slot_contact[s] as usize] * g
             })
             .sum();
         radius + radius * sum / (2.0 * PI)
@@ -331,6 +351,7 @@ impl Network {
         self.j.resize(total, 0);
         self.shift.resize(total, IVec2::ZERO);
         self.normal.resize(total, Vec2::ZERO);
+        self.angle.resize(total, 0.0);
         self.distance.resize(total, 0.0);
         self.force.resize(total, 0.0);
         self.x_ij.resize(total, 0.0);
@@ -351,6 +372,7 @@ impl Network {
                 self.j[w] = nc.j;
                 self.shift[w] = nc.shift;
                 self.normal[w] = nc.normal;
+                self.angle[w] = nc.normal.y.atan2(nc.normal.x);
                 self.distance[w] = nc.distance;
                 self.force[w] = 0.0;
                 self.x_ij[w] = nc.x_ij;
@@ -512,10 +534,11 @@ fn force_step(
         let r = radii[bubble];
         let scale = -r / (2.0 * PI);
         for (row, s) in slots.clone().enumerate() {
-            let us = net.slot_direction(s);
+            let (us, angle_s) = (net.slot_direction(s), net.slot_angle(s));
             m[row * deg + row] = scale * -1.5; // g(0) = −3/2
             for (col, t) in slots.clone().enumerate().skip(row + 1) {
-                let v = scale * g_between(us, net.slot_direction(t));
+                let ut = net.slot_direction(t);
+                let v = scale * g_from_angle(angle_s - net.slot_angle(t), us, ut);
                 m[row * deg + col] = v;
                 m[col * deg + row] = v;
             }
