@@ -20,7 +20,6 @@ pub mod paper;
 use crate::equilibrium::{EquilibriumCheck, Tolerances};
 use crate::foam::Foam;
 use crate::math::Real;
-use std::collections::HashSet;
 use std::fmt;
 use std::str::FromStr;
 
@@ -249,8 +248,8 @@ pub fn relax(foam: &mut Foam, params: &SolverParams) -> SolveReport {
         stop: outcome.stop,
         iterations: outcome.iterations,
         max_net_force: conditions.net_force.value,
-        contacts_added: end.difference(&start).count(),
-        contacts_removed: start.difference(&end).count(),
+        contacts_added: count_missing(&end, &start),
+        contacts_removed: count_missing(&start, &end),
         contact_changes: outcome.contact_changes,
         conditions,
         action_reaction_residual: outcome.action_reaction_residual,
@@ -283,10 +282,11 @@ pub(crate) struct SchemeOutcome {
     pub action_reaction_residual: Real,
 }
 
-/// Contacts as (i, j, shift) keys with i < j.
-fn contact_keys(foam: &Foam) -> HashSet<(u32, u32, i32, i32)> {
+/// Contacts as (i, j, shift) keys with i < j, sorted (a sorted vector, not a hash set: at
+/// 10⁶ bubbles the two sets of a call cost seconds to hash).
+fn contact_keys(foam: &Foam) -> Vec<(u32, u32, i32, i32)> {
     let cs = &foam.contacts;
-    (0..cs.len())
+    let mut keys: Vec<_> = (0..cs.len())
         .map(|c| {
             let (i, j, s) = (cs.i[c], cs.j[c], cs.shift[c]);
             if i < j {
@@ -295,5 +295,38 @@ fn contact_keys(foam: &Foam) -> HashSet<(u32, u32, i32, i32)> {
                 (j, i, -s.x, -s.y)
             }
         })
-        .collect()
+        .collect();
+    keys.sort_unstable();
+    keys.dedup();
+    keys
+}
+
+/// How many keys of the sorted `a` are not in the sorted `b`.
+fn count_missing<T: Ord>(a: &[T], b: &[T]) -> usize {
+    let (mut k, mut missing) = (0, 0);
+    for x in a {
+        while k < b.len() && b[k] < *x {
+            k += 1;
+        }
+        if k >= b.len() || b[k] != *x {
+            missing += 1;
+        }
+    }
+    missing
+}
+
+#[cfg(test)]
+mod tests {
+    use super::count_missing;
+
+    #[test]
+    fn count_missing_is_the_set_difference() {
+        let a = [1, 3, 5, 7, 9];
+        let b = [0, 3, 4, 9, 10];
+        assert_eq!(count_missing(&a, &b), 3); // 1, 5, 7
+        assert_eq!(count_missing(&b, &a), 3); // 0, 4, 10
+        assert_eq!(count_missing(&a, &a), 0);
+        assert_eq!(count_missing(&a, &[]), 5);
+        assert_eq!(count_missing::<i32>(&[], &a), 0);
+    }
 }
