@@ -77,7 +77,7 @@ fn check_sweep(n: usize, cv: f64, seed: u64) {
     }
     println!("N={n} cv={cv} seed={seed}: {line}");
     let max_iter = steps.iter().map(|s| s.iterations).max().unwrap();
-    println!("N={n} cv={cv}: largest FIRE step count {max_iter}");
+    println!("N={n} cv={cv}: largest iteration count {max_iter}");
     for s in steps.iter().filter(|s| s.phi >= 0.1245) {
         assert!(
             s.converged || s.validity,
