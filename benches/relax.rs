@@ -7,7 +7,7 @@
 //!   sweep step does), relaxed with default parameters (1e-4 γ). The paper's scheme runs with
 //!   an iteration cap of [`PAPER_CAP`]; whether it converged, its stop reason and iteration
 //!   count are printed (a jammed foam never meets its criterion: contact flicker).
-//!   A workload whose first run takes more than [`SINGLE_RUN_ABOVE`] is timed by that one
+//!   A workload whose first run takes more than [`single_run_above`] is timed by that one
 //!   run only (`[relax] … single run`), not by criterion, which would need ten more.
 //! - `sweep/newton/100` (the default scheme): a 100-bubble foam from its equilibrium at φ = 0.19 stepped through
 //!   φ = 0.180, 0.179, …, 0.120 (61 steps, affine compression + default relaxation each).
@@ -20,6 +20,8 @@
 //!   of both networks).
 //!
 //! Everything runs on one rayon thread unless `MWFOAM_BENCH_THREADS` says otherwise.
+//! `MWFOAM_BENCH_SINGLE_RUN_S=<s>` lowers the single-run thresholds (to fit the whole
+//! ladder into minutes on a 2-core machine: every workload above it is timed by one run).
 
 mod common;
 
@@ -35,10 +37,22 @@ use std::time::Duration;
 
 /// Iteration cap of the paper's scheme in these benchmarks.
 const PAPER_CAP: usize = 20_000;
-/// Workloads whose first run takes longer are reported from that single run.
-const SINGLE_RUN_ABOVE: Duration = Duration::from_secs(60);
-/// The same for the tolerance ladder (the paper's scheme runs to its cap at every rung).
-const LADDER_SINGLE_RUN_ABOVE: Duration = Duration::from_secs(20);
+/// Workloads whose first run takes longer are reported from that single run (60 s, or
+/// `MWFOAM_BENCH_SINGLE_RUN_S` seconds).
+fn single_run_above() -> Duration {
+    single_run_env().unwrap_or(Duration::from_secs(60))
+}
+/// The same for the tolerance ladder (the paper's scheme runs to its cap at every rung): 20 s,
+/// or `MWFOAM_BENCH_SINGLE_RUN_S`.
+fn ladder_single_run_above() -> Duration {
+    single_run_env().unwrap_or(Duration::from_secs(20))
+}
+fn single_run_env() -> Option<Duration> {
+    std::env::var("MWFOAM_BENCH_SINGLE_RUN_S")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+        .map(Duration::from_secs_f64)
+}
 const SIZES: [usize; 3] = [100, 1_000, 10_000];
 const PHIS: [Real; 2] = [0.14, 0.13];
 /// The net-force tolerances of the ladder (γ).
@@ -139,8 +153,15 @@ fn relax_vs_n(c: &mut Criterion<Clock>) {
                 let label = format!("{scheme}-phi{phi}");
                 let p = params(scheme, SolverParams::default().tolerances.net_force);
                 let id = BenchmarkId::new(label.clone(), n);
-                let (r, _, _) =
-                    bench_relax(&mut group, &clock, id, &label, &foam, &p, SINGLE_RUN_ABOVE);
+                let (r, _, _) = bench_relax(
+                    &mut group,
+                    &clock,
+                    id,
+                    &label,
+                    &foam,
+                    &p,
+                    single_run_above(),
+                );
                 iterations.push((scheme, r.iterations, r.converged));
             }
             let paper = iterations[2].1;
@@ -299,7 +320,7 @@ fn tolerance_ladder(c: &mut Criterion<Clock>) {
                     &label,
                     &foam,
                     &p,
-                    LADDER_SINGLE_RUN_ABOVE,
+                    ladder_single_run_above(),
                 );
                 let (de, dx, df, mean_f) = errors(&out, &reference);
                 eprintln!(
