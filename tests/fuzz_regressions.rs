@@ -13,28 +13,8 @@ use mwfoam::math::Real;
 use mwfoam::solver::{relax, SolverParams};
 use std::path::{Path, PathBuf};
 
-/// A scratch directory removed on drop.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(tag: &str) -> Self {
-        let d = std::env::temp_dir().join(format!("mwfoam-fuzzreg-{tag}-{}", std::process::id()));
-        std::fs::create_dir_all(&d).unwrap();
-        Self(d)
-    }
-
-    fn file(&self, name: &str, contents: &str) -> PathBuf {
-        let p = self.0.join(name);
-        std::fs::write(&p, contents).unwrap();
-        p
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+mod common;
+use common::Scratch;
 
 /// What the fuzz targets check on every accepted foam (fuzz/fuzz_targets/common.rs).
 fn assert_inside(l: &Loaded) {

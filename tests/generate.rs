@@ -12,8 +12,11 @@ use mwfoam::generate::{
 use mwfoam::math::{Real, Vec2};
 use mwfoam::space::PeriodicBox;
 use std::f64::consts::PI;
-use std::path::PathBuf;
+
 use std::process::Command;
+
+mod common;
+use common::Scratch;
 
 const BIN: &str = env!("CARGO_BIN_EXE_mwfoam");
 
@@ -277,24 +280,6 @@ fn bad_protocols_and_stalls_are_errors() {
         matches!(e, GenerateError::JammingBisection { steps: 5, .. }),
         "{e}"
     );
-}
-
-/// A scratch directory, removed on drop.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(tag: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("mwfoam-gen-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        Self(dir)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
 }
 
 fn run(args: &[&str]) -> std::process::Output {

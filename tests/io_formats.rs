@@ -9,35 +9,10 @@ use mwfoam::io::{self, IoError, Loaded, StateRecord};
 use mwfoam::math::{IVec2, Real, Vec2};
 use mwfoam::solver::SolverParams;
 use mwfoam::space::PeriodicBox;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// A scratch directory under the system temp dir, removed on drop.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(tag: &str) -> Self {
-        let p = std::env::temp_dir().join(format!("mwfoam-io-{}-{tag}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).unwrap();
-        Self(p)
-    }
-
-    fn path(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-
-    fn file(&self, name: &str, contents: &str) -> PathBuf {
-        let p = self.path(name);
-        std::fs::write(&p, contents).unwrap();
-        p
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+mod common;
+use common::Scratch;
 
 /// The error's message contains every part (file name, line, bubble...).
 fn assert_names(e: &IoError, parts: &[&str]) {
