@@ -272,10 +272,8 @@ fn write_back(foam: &mut Foam, pos: &[Vec2], cand: &ContactStore) {
 const NEWTON_MU_START: Real = 1e-2;
 /// Smallest shift: keeps rattlers and the global translation regular.
 const NEWTON_MU_MIN: Real = 1e-10;
-/// A shift above this means Newton is not getting anywhere: the try has failed. Three shifts
-/// (1e-2, 1e-1, 1) per try: at N = 1000 a ladder up to 1e2 made the failed tries cost 15 %
-/// of a relaxation (BENCHMARKS.md), and steps at μ ≥ 1 were too short to pass the 20 % test.
-const NEWTON_MU_MAX: Real = 1.0;
+/// A shift above this means Newton is not getting anywhere: the try has failed.
+const NEWTON_MU_MAX: Real = 1e2;
 /// Largest displacement of one bubble in one Newton step (R0).
 const NEWTON_MAX_DISPLACEMENT: Real = 0.01;
 /// A Newton step must shrink the residual |N|₂ at least by this factor (a working Newton
