@@ -18,7 +18,7 @@
 //! detected and reported; the fixed step b of eq. (16) becomes FIRE's adaptive inertial
 //! step, whose iteration count grows far more slowly with N and near jamming.
 //!
-//! The `newton` scheme (the default) runs the same loop and, before a FIRE step, tries a
+//! The `newton` scheme (`--scheme newton`) runs the same loop and, before a FIRE step, tries a
 //! Newton step on the current contact network ([`super::newton`]): accepted if it shrinks
 //! |N|₂ by at least a fifth, within a trust region (no bubble moves more than 0.01 R0, and not
 //! past the first new contact). In a jammed foam whose network the compression step did not

@@ -28,12 +28,13 @@ use std::str::FromStr;
 pub enum Scheme {
     /// The paper's fixed-step iteration (section 4), read literally.
     Paper,
-    /// Exact contact forces at fixed centres + FIRE on the centres.
+    /// Exact contact forces at fixed centres + FIRE on the centres (default: the fastest at
+    /// the default tolerance, BENCHMARKS.md).
+    #[default]
     Fire,
     /// As [`Scheme::Fire`], with Newton steps on the current contact network
-    /// ([`newton`]) wherever they reduce the net force; FIRE only where they do not
-    /// (default).
-    #[default]
+    /// ([`newton`]) wherever they reduce the net force; FIRE only where they do not. Fewer
+    /// iterations, and faster at tolerances of 1e-7 γ and below.
     Newton,
 }
 
@@ -139,7 +140,7 @@ pub struct SolverParams {
 impl Default for SolverParams {
     fn default() -> Self {
         Self {
-            scheme: Scheme::Newton,
+            scheme: Scheme::Fire,
             tolerances: Tolerances::default(),
             max_iterations: 200_000,
             skin: 0.3,

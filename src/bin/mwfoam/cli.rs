@@ -119,11 +119,12 @@ fn scheme(s: &str) -> Result<Scheme, String> {
 /// Solver options shared by `relax` and `sweep`.
 #[derive(Debug, Clone, Args)]
 pub struct SolveArgs {
-    /// Relaxation scheme: `newton` (default: exact contact forces at fixed centres, centres
-    /// moved by FIRE with Newton steps on the contact network wherever they work), `fire` (the
-    /// same without Newton steps) or `paper` (the paper's fixed-step iteration of section 4,
-    /// as published; it does not settle jammed disordered foams).
-    #[arg(long, default_value = "newton", value_parser = scheme)]
+    /// Relaxation scheme: `fire` (default: exact contact forces at fixed centres, centres moved
+    /// by FIRE), `newton` (the same with Newton steps on the contact network wherever they
+    /// work: fewer iterations, faster at tolerances ≤ 1e-7, slower at the default 1e-4) or
+    /// `paper` (the paper's fixed-step iteration of section 4, as published; it does not
+    /// settle jammed disordered foams).
+    #[arg(long, default_value = "fire", value_parser = scheme)]
     pub scheme: Scheme,
     /// Convergence criterion: largest net force on any bubble, in γ (the paper's 1e-4).
     /// The other equilibrium conditions (eqs. 10, 11, 17, F ≥ 0) are checked as well.
