@@ -117,12 +117,8 @@ fn candidates(foam: &Foam) -> ContactStore {
     let mut warm = HashMap::new();
     let mut sum = vec![0.0; n];
     for c in 0..cs.len() {
-        let (i, j, s) = (cs.i[c], cs.j[c], cs.shift[c]);
-        let key = if i < j {
-            (i, j, s.x, s.y)
-        } else {
-            (j, i, -s.x, -s.y)
-        };
+        let (i, j) = (cs.i[c], cs.j[c]);
+        let key = cs.key(c);
         let f = cs.force[c].max(0.0);
         warm.insert(key, f);
         sum[i as usize] += f;

@@ -249,17 +249,7 @@ fn errors(foam: &Foam, reference: &Foam) -> (Real, Real, Real, Real) {
     let dx = d.iter().map(|v| (*v - mean).length()).fold(0.0, Real::max);
     let forces = |f: &Foam| -> HashMap<(u32, u32, i32, i32), Real> {
         let cs = &f.contacts;
-        (0..cs.len())
-            .map(|c| {
-                let (i, j, s) = (cs.i[c], cs.j[c], cs.shift[c]);
-                let k = if i < j {
-                    (i, j, s.x, s.y)
-                } else {
-                    (j, i, -s.x, -s.y)
-                };
-                (k, cs.force[c])
-            })
-            .collect()
+        (0..cs.len()).map(|c| (cs.key(c), cs.force[c])).collect()
     };
     let (a, b) = (forces(foam), forces(reference));
     let mut df: Real = 0.0;

@@ -21,6 +21,20 @@ pub enum Side {
     J,
 }
 
+/// A contact's identity whichever end is called i: (i, j, shift.x, shift.y) with i < j.
+pub type ContactKey = (u32, u32, i32, i32);
+
+/// The [`ContactKey`] of the pair (i, j) at image `shift`: the ends swapped, and the shift
+/// negated, when i > j.
+#[inline]
+pub fn canonical_key(i: u32, j: u32, shift: IVec2) -> ContactKey {
+    if i < j {
+        (i, j, shift.x, shift.y)
+    } else {
+        (j, i, -shift.x, -shift.y)
+    }
+}
+
 /// Contacts (or candidate pairs) of a foam.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ContactStore {
@@ -71,6 +85,12 @@ impl ContactStore {
         self.slot_contact.clear();
         self.slot_side.clear();
         self.slot_of.clear();
+    }
+
+    /// The [`ContactKey`] of contact `c`.
+    #[inline]
+    pub fn key(&self, c: usize) -> ContactKey {
+        canonical_key(self.i[c], self.j[c], self.shift[c])
     }
 
     /// Append a contact with the given force and zero deformations. Geometry and the

@@ -12,6 +12,7 @@
 //! Net force alone is not enough: in an ordered foam it vanishes by symmetry for any set of
 //! equal forces (physics notes, "Convergence").
 
+use crate::contacts::canonical_key;
 use crate::foam::Foam;
 use crate::grid::{CandidatePair, CellGrid};
 use crate::math::Real;
@@ -225,12 +226,10 @@ fn worst_overlap(foam: &Foam) -> Option<Overlap> {
     let margin = 2.0 * bulge.iter().copied().fold(0.0, Real::max);
     let mut pairs = Vec::new();
     CellGrid::new().candidate_pairs(bx, pos, radii, margin, &mut pairs);
-    let contacts: HashSet<(u32, u32, i32, i32)> = (0..cs.len())
-        .map(|c| canonical(cs.i[c], cs.j[c], cs.shift[c].x, cs.shift[c].y))
-        .collect();
+    let contacts: HashSet<(u32, u32, i32, i32)> = (0..cs.len()).map(|c| cs.key(c)).collect();
     let mut worst: Option<Overlap> = None;
     for p in pairs {
-        if contacts.contains(&canonical(p.i, p.j, p.shift.x, p.shift.y)) {
+        if contacts.contains(&canonical_key(p.i, p.j, p.shift)) {
             continue;
         }
         let (i, j) = (p.i as usize, p.j as usize);
@@ -254,13 +253,4 @@ fn worst_overlap(foam: &Foam) -> Option<Overlap> {
         }
     }
     worst.filter(|w| w.value > 0.0)
-}
-
-/// A contact key independent of which end is called i.
-fn canonical(i: u32, j: u32, sx: i32, sy: i32) -> (u32, u32, i32, i32) {
-    if i < j {
-        (i, j, sx, sy)
-    } else {
-        (j, i, -sx, -sy)
-    }
 }

@@ -9,7 +9,7 @@ use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 mod common;
-use common::Scratch;
+use common::{read, without_wall, Scratch};
 
 const BIN: &str = env!("CARGO_BIN_EXE_mwfoam");
 
@@ -68,25 +68,6 @@ fn ensemble(out: &Path, extra: &[&str]) -> String {
     args.extend(["--seed", "7", "-o", s(out)]);
     args.extend(extra);
     ok(&args)
-}
-
-fn read(p: &Path) -> String {
-    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
-
-/// A CSV with the wall_s column removed.
-fn without_wall(csv: &str) -> String {
-    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let wall = header.iter().position(|h| *h == "wall_s").unwrap();
-    csv.lines()
-        .map(|l| {
-            // The tables written here have no quoted commas before wall_s.
-            let f: Vec<&str> = l.split(',').collect();
-            let mut kept: Vec<&str> = f[..wall].to_vec();
-            kept.extend(&f[wall + 1..]);
-            kept.join(",") + "\n"
-        })
-        .collect()
 }
 
 /// Every deterministic file a member writes.

@@ -11,7 +11,7 @@ use std::process::{Command, Output, Stdio};
 use std::sync::OnceLock;
 
 mod common;
-use common::Scratch;
+use common::{read, without_wall, Scratch};
 
 const BIN: &str = env!("CARGO_BIN_EXE_mwfoam");
 
@@ -32,10 +32,6 @@ fn ok_in(cwd: &Path, args: &[&str]) -> String {
     let o = run_in(cwd, args);
     assert!(o.status.success(), "mwfoam {args:?} failed: {}", stderr(&o));
     stderr(&o)
-}
-
-fn read(p: &Path) -> String {
-    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
 fn json(p: &Path) -> serde_json::Value {
@@ -68,21 +64,6 @@ fn signal_after(cwd: &Path, args: &[&str], trigger: &str, signal: i32) -> (i32, 
     let status = child.wait().unwrap();
     assert!(sent, "no stderr line contained {trigger:?}: {log}");
     (status.code().expect("exited, not killed"), log)
-}
-
-/// A CSV with the wall_s column removed.
-fn without_wall(csv: &str) -> String {
-    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let wall = header.iter().position(|h| *h == "wall_s").unwrap();
-    csv.lines()
-        .map(|l| {
-            // No quoted commas before wall_s in these tables.
-            let f: Vec<&str> = l.split(',').collect();
-            let mut kept: Vec<&str> = f[..wall].to_vec();
-            kept.extend(&f[wall + 1..]);
-            kept.join(",") + "\n"
-        })
-        .collect()
 }
 
 // ---------------------------------------------------------------------------------------

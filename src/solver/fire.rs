@@ -195,15 +195,7 @@ fn stop_from_failure(cs: &ContactStore, failure: ForceSolveFailure) -> StopReaso
 fn initial_forces(foam: &Foam) -> ContactStore {
     let cs = &foam.contacts;
     let mut entries: Vec<(Key, Real)> = (0..cs.len())
-        .map(|c| {
-            let (i, j, s) = (cs.i[c], cs.j[c], cs.shift[c]);
-            let k = if i < j {
-                (i, j, s.x, s.y)
-            } else {
-                (j, i, -s.x, -s.y)
-            };
-            (k, cs.force[c].max(0.0))
-        })
+        .map(|c| (cs.key(c), cs.force[c].max(0.0)))
         .collect();
     entries.sort_by_key(|e| e.0);
     let mut out = ContactStore::new();

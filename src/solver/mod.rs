@@ -285,18 +285,9 @@ pub(crate) struct SchemeOutcome {
 
 /// Contacts as (i, j, shift) keys with i < j, sorted (a sorted vector, not a hash set: at
 /// 10⁶ bubbles the two sets of a call cost seconds to hash).
-fn contact_keys(foam: &Foam) -> Vec<(u32, u32, i32, i32)> {
+fn contact_keys(foam: &Foam) -> Vec<crate::contacts::ContactKey> {
     let cs = &foam.contacts;
-    let mut keys: Vec<_> = (0..cs.len())
-        .map(|c| {
-            let (i, j, s) = (cs.i[c], cs.j[c], cs.shift[c]);
-            if i < j {
-                (i, j, s.x, s.y)
-            } else {
-                (j, i, -s.x, -s.y)
-            }
-        })
-        .collect();
+    let mut keys: Vec<_> = (0..cs.len()).map(|c| cs.key(c)).collect();
     keys.sort_unstable();
     keys.dedup();
     keys

@@ -72,9 +72,11 @@ impl NewtonStep {
         let n = net.len();
         self.row.clear();
         let mut gap = vec![0.0; cs.len()];
+        let mut entries = Vec::new();
         for c in 0..cs.len() {
             if cs.force[c] <= 0.0 {
-                gap[c] = self.row_of(cs, radii, c, usize::MAX, &mut Vec::new());
+                entries.clear();
+                gap[c] = self.row_of(cs, radii, c, usize::MAX, &mut entries);
             }
         }
         let mut excluded = vec![false; cs.len()];
@@ -92,7 +94,6 @@ impl NewtonStep {
                 continue;
             }
             let mut first_touch = Real::INFINITY;
-            let mut entries = Vec::new();
             for c in 0..cs.len() {
                 if active(c) {
                     continue;

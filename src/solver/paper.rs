@@ -209,14 +209,7 @@ impl Network {
     /// sorted by (i, j, shift).
     fn from_store(cs: &ContactStore) -> Self {
         let mut order: Vec<(Key, usize, bool)> = (0..cs.len())
-            .map(|c| {
-                let (i, j, s) = (cs.i[c], cs.j[c], cs.shift[c]);
-                if i < j {
-                    ((i, j, s.x, s.y), c, false)
-                } else {
-                    ((j, i, -s.x, -s.y), c, true)
-                }
-            })
+            .map(|c| (cs.key(c), c, cs.i[c] >= cs.j[c]))
             .collect();
         order.sort_by_key(|e| e.0);
         let mut net = Network::default();

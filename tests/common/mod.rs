@@ -2,7 +2,7 @@
 
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// A scratch directory `<tmp>/mwfoam-<test binary>-<tag>-<pid>`, emptied on creation and
 /// removed on drop. `tag` keeps the tests of one binary (run in parallel threads of one
@@ -38,4 +38,24 @@ impl Drop for Scratch {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.0);
     }
+}
+
+/// The contents of `p` (panics naming the file).
+pub fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// A CSV with its `wall_s` column (the one non-deterministic field) removed. The tables
+/// mwfoam writes have no quoted commas before `wall_s`.
+pub fn without_wall(csv: &str) -> String {
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let wall = header.iter().position(|h| *h == "wall_s").unwrap();
+    csv.lines()
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let mut kept: Vec<&str> = f[..wall].to_vec();
+            kept.extend(&f[wall + 1..]);
+            kept.join(",") + "\n"
+        })
+        .collect()
 }
