@@ -140,7 +140,7 @@ pub fn parse_duration(s: &str) -> Result<Duration, String> {
     let t = s.trim();
     let bad = || {
         format!(
-            "{s:?} is not a duration: give seconds (90, 1.5) or a number with a unit s, m, h              or d (90s, 30m, 2h, 1h30m)"
+            "{s:?} is not a duration: give seconds (90, 1.5) or a number with a unit s, m, h or d (90s, 30m, 2h, 1h30m)"
         )
     };
     if t.is_empty() {
