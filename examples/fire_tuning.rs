@@ -2,7 +2,8 @@
 //!
 //! A foam of N bubbles (CV 0.2, seed 1) generated unjammed at φ = 0.25 is compressed to
 //! φ = 0.2, 0.17, 0.155, 0.145, 0.14, relaxed at each; prints FIRE steps and wall time per step.
-//! Parameters from the environment: DTMAX, NMIN, FALPHA (defaults: SolverParams::default()).
+//! Parameters from the environment: DTMAX, NMIN, ALPHA, FALPHA (defaults:
+//! SolverParams::default()).
 //!
 //! `cargo run --release --example fire_tuning -- 300`
 //! `FALPHA=0.99 cargo run --release --example fire_tuning -- 300`
@@ -21,6 +22,9 @@ fn main() {
     }
     if let Some(v) = read("NMIN") {
         params.fire.n_min = v as usize;
+    }
+    if let Some(v) = read("ALPHA") {
+        params.fire.alpha_start = v;
     }
     if let Some(v) = read("FALPHA") {
         params.fire.f_alpha = v;

@@ -91,9 +91,11 @@ impl Default for PaperParams {
 pub struct FireParams {
     /// First time step (R0 / sqrt(γ) units with unit mass). Default 0.05.
     pub dt_initial: Real,
-    /// Largest time step. Default 0.5: stiffness of a contact is dF/dd ≈ 2π/3R, a bubble
-    /// with six contacts has ω² ≲ 10, so dt ≈ 0.5 is near the explicit stability limit
-    /// and FIRE's restarts handle the rest.
+    /// Largest time step. Default 0.3, by measurement: on the 100-bubble sweeps
+    /// 0.18 → 0.12 by 0.001 (three foams) and 1000-bubble relaxations at φ = 0.14 and 0.13,
+    /// 0.25–0.3 take 3–5× fewer steps than the earlier 0.5, and the count rises steeply
+    /// above 0.35 (0.4: 2.1× the steps of 0.3) — the behaviour of an explicit stability
+    /// limit of the stiffest modes near dt ≈ 0.35 (BENCHMARKS.md, "FIRE parameters").
     pub dt_max: Real,
     /// Steps with positive power before dt may grow (FIRE's N_min). Default 5.
     pub n_min: usize,
@@ -101,7 +103,8 @@ pub struct FireParams {
     pub f_inc: Real,
     /// dt shrink factor on negative power. Default 0.5.
     pub f_dec: Real,
-    /// Initial mixing α. Default 0.1.
+    /// Initial mixing α. Default 0.25 (with dt_max = 0.3: 10–20 % fewer steps than 0.1 on
+    /// the sweeps above, equal on the 1000-bubble relaxations).
     pub alpha_start: Real,
     /// α decay. Default 0.9 (FIRE's usual 0.99 took 1.6× / 1.2× more steps on 100- / 300-
     /// bubble foams compressed 0.25 → 0.14: `examples/fire_tuning.rs`).
@@ -112,11 +115,11 @@ impl Default for FireParams {
     fn default() -> Self {
         Self {
             dt_initial: 0.05,
-            dt_max: 0.5,
+            dt_max: 0.3,
             n_min: 5,
             f_inc: 1.1,
             f_dec: 0.5,
-            alpha_start: 0.1,
+            alpha_start: 0.25,
             f_alpha: 0.9,
         }
     }
