@@ -19,6 +19,11 @@
 //! asks for a deformation beyond the maximum of x(f) and has no solution: the Morse–Witten
 //! validity limit. Solved by projected Newton (Bertsekas 1982): ε-binding set, conjugate
 //! gradients on the free set, projected Armijo line search.
+//!
+//! A·v is computed in slot space: v gathered into each bubble's slots, the bubble's block
+//! times them, the two slots of a contact added. From 8192 bubbles on, the blocks are built
+//! and applied in parallel over runs of bubbles; every entry is computed the same way as on
+//! one thread, so the bits do not depend on the thread count.
 
 // The per-contact vectors are parallel structure-of-arrays, indexed together by contact.
 #![allow(clippy::needless_range_loop)]
@@ -26,7 +31,9 @@
 use crate::contacts::{ContactStore, Side};
 use crate::math::Real;
 use crate::morse_witten::{g_from_angle, quadratic_coefficient};
+use rayon::prelude::*;
 use std::f64::consts::PI;
+use std::ops::Range;
 
 /// g(0) = −3/2 (eq. 3).
 const G_AT_ZERO: Real = -1.5;
@@ -55,11 +62,7 @@ pub struct ForceSolveStats {
 /// The force solver; owns its scratch buffers so repeated solves do not allocate.
 #[derive(Debug, Clone, Default)]
 pub struct ForceSolver {
-    /// Per-bubble blocks K_b[s,t] = −(R_b/2π) g(θ_s − θ_t), row-major, at `block_offset[b]`.
-    block_offset: Vec<usize>,
-    block: Vec<Real>,
-    /// Scratch: slot angles of one bubble.
-    angle: Vec<Real>,
+    blocks: Blocks,
     radius: Vec<Real>,
     q: Vec<Real>,
     b: Vec<Real>,
@@ -103,40 +106,8 @@ impl ForceSolver {
 
     /// Set up the problem for the candidate pairs `cs` (geometry refreshed and indexed).
     pub fn prepare(&mut self, cs: &ContactStore, radii: &[Real]) {
-        let n = cs.n_bubbles_indexed();
         let m = cs.len();
-        self.block_offset.clear();
-        self.block.clear();
-        for bubble in 0..n {
-            let start = self.block.len();
-            self.block_offset.push(start);
-            let slots = cs.slots_of(bubble);
-            let deg = slots.len();
-            let scale = -radii[bubble] / (2.0 * PI);
-            // One atan2 per slot; the angle between two slots follows by subtraction and its
-            // sine and cosine from the dot and cross products of the unit vectors. The block
-            // is symmetric (g is even), so each pair is evaluated once.
-            self.angle.clear();
-            self.angle.extend(
-                slots
-                    .clone()
-                    .map(|s| cs.slot_direction(s))
-                    .map(|u| u.y.atan2(u.x)),
-            );
-            self.block.resize(start + deg * deg, 0.0);
-            let blk = &mut self.block[start..];
-            for a in 0..deg {
-                blk[a * deg + a] = scale * G_AT_ZERO;
-                let ua = cs.slot_direction(slots.start + a);
-                for b in a + 1..deg {
-                    let ub = cs.slot_direction(slots.start + b);
-                    let v = scale * g_from_angle(self.angle[a] - self.angle[b], ua, ub);
-                    blk[a * deg + b] = v;
-                    blk[b * deg + a] = v;
-                }
-            }
-        }
-        self.block_offset.push(self.block.len());
+        self.blocks.build(cs, radii);
         self.radius.clear();
         self.radius.extend_from_slice(radii);
         self.q.clear();
@@ -166,23 +137,6 @@ impl ForceSolver {
         self.free.resize(m, true);
     }
 
-    /// out = A v.
-    fn apply_a(&self, cs: &ContactStore, v: &[Real], out: &mut [Real]) {
-        out.fill(0.0);
-        for bubble in 0..cs.n_bubbles_indexed() {
-            let slots = cs.slots_of(bubble);
-            let deg = slots.len();
-            let blk = &self.block[self.block_offset[bubble]..self.block_offset[bubble + 1]];
-            for (row, s) in slots.clone().enumerate() {
-                let mut acc = 0.0;
-                for (col, t) in slots.clone().enumerate() {
-                    acc += blk[row * deg + col] * v[cs.slot_contact(t)];
-                }
-                out[cs.slot_contact(s)] += acc;
-            }
-        }
-    }
-
     fn energy(&self, f: &[Real], af: &[Real]) -> Real {
         let mut e = 0.0;
         for c in 0..f.len() {
@@ -208,7 +162,7 @@ impl ForceSolver {
         let mut suspect: Option<usize> = None;
         // A·F is computed once here; every later iteration takes it from the accepted trial
         // of the line search.
-        self.apply_a(cs, &f, &mut af);
+        self.blocks.apply(cs, &f, &mut af);
         let result = loop {
             let mut kkt: Real = 0.0;
             let mut proj_norm: Real = 0.0;
@@ -264,7 +218,7 @@ impl ForceSolver {
                     self.trial[c] = (f[c] + alpha * self.step[c]).max(0.0);
                 }
                 let mut trial_af = std::mem::take(&mut self.trial_af);
-                self.apply_a(cs, &self.trial, &mut trial_af);
+                self.blocks.apply(cs, &self.trial, &mut trial_af);
                 let e1 = self.energy(&self.trial, &trial_af);
                 self.trial_af = trial_af;
                 let decrease: Real = (0..m).map(|c| self.s[c] * (self.trial[c] - f[c])).sum();
@@ -336,7 +290,7 @@ impl ForceSolver {
         let mut result = Ok(());
         for _ in 0..settings.max_cg {
             stats.cg_iterations += 1;
-            self.apply_a(cs, &self.p, &mut hp);
+            self.blocks.apply(cs, &self.p, &mut hp);
             let mut php = 0.0;
             for c in 0..m {
                 if self.free[c] {
@@ -384,7 +338,7 @@ impl ForceSolver {
         for bubble in 0..cs.n_bubbles_indexed() {
             let slots = cs.slots_of(bubble);
             let deg = slots.len();
-            let blk = &self.block[self.block_offset[bubble]..self.block_offset[bubble + 1]];
+            let blk = self.blocks.of(bubble);
             for (row, s) in slots.clone().enumerate() {
                 let mut linear = 0.0;
                 for (col, t) in slots.clone().enumerate() {
@@ -400,6 +354,299 @@ impl ForceSolver {
                     Side::J => cs.x_ji[c] = x,
                 }
             }
+        }
+    }
+}
+
+/// Bubbles per parallel task, and the smallest foam whose blocks are built and applied in
+/// parallel (below it, the cost of a rayon task exceeds the work). Each bubble's results are
+/// computed the same way whatever the tasks, so the bits do not depend on the thread count.
+const BUBBLES_PER_TASK: usize = 1024;
+const PARALLEL_MIN_BUBBLES: usize = 8 * BUBBLES_PER_TASK;
+/// Slots or contacts per parallel task of the element-wise loops.
+const ELEMENTS_PER_TASK: usize = 8192;
+
+/// The per-bubble blocks K_b[s,t] = −(R_b/2π) g(θ_s − θ_t) of A = Σ_b R_b G_b (eq. 10),
+/// row-major, and the slot-space buffers of the product A·v.
+#[derive(Debug, Clone, Default)]
+struct Blocks {
+    /// Start of bubble b's block in `value`.
+    offset: Vec<usize>,
+    value: Vec<Real>,
+    /// Slot angles atan2(u_y, u_x).
+    angle: Vec<Real>,
+    /// v gathered into slot order, and the rows of the blocks times it.
+    slot_in: Vec<Real>,
+    slot_out: Vec<Real>,
+}
+
+impl Blocks {
+    fn of(&self, bubble: usize) -> &[Real] {
+        &self.value[self.offset[bubble]..self.offset[bubble + 1]]
+    }
+
+    /// The blocks of the candidate pairs `cs`: one atan2 per slot; the angle between two
+    /// slots follows by subtraction and its sine and cosine from the dot and cross products
+    /// of the unit vectors. A block is symmetric (g is even): each pair is evaluated once.
+    fn build(&mut self, cs: &ContactStore, radii: &[Real]) {
+        let n = cs.n_bubbles_indexed();
+        let n_slots = 2 * cs.len();
+        self.offset.clear();
+        self.offset.push(0);
+        let mut total = 0;
+        for bubble in 0..n {
+            total += cs.degree(bubble) * cs.degree(bubble);
+            self.offset.push(total);
+        }
+        self.value.resize(total, 0.0);
+        self.angle.resize(n_slots, 0.0);
+        let parallel = n >= PARALLEL_MIN_BUBBLES;
+        let slot_angle = |(s, angle): (usize, &mut Real)| {
+            let u = cs.slot_direction(s);
+            *angle = u.y.atan2(u.x);
+        };
+        if parallel {
+            self.angle
+                .par_iter_mut()
+                .with_min_len(ELEMENTS_PER_TASK)
+                .enumerate()
+                .for_each(slot_angle);
+        } else {
+            self.angle.iter_mut().enumerate().for_each(slot_angle);
+        }
+        let angle = &self.angle;
+        let fill = |bubbles: Range<usize>, values: &mut [Real]| {
+            let mut at = 0;
+            for bubble in bubbles {
+                let slots = cs.slots_of(bubble);
+                let deg = slots.len();
+                let scale = -radii[bubble] / (2.0 * PI);
+                let blk = &mut values[at..at + deg * deg];
+                at += deg * deg;
+                for a in 0..deg {
+                    blk[a * deg + a] = scale * G_AT_ZERO;
+                    let sa = slots.start + a;
+                    let ua = cs.slot_direction(sa);
+                    for b in a + 1..deg {
+                        let sb = slots.start + b;
+                        let ub = cs.slot_direction(sb);
+                        let v = scale * g_from_angle(angle[sa] - angle[sb], ua, ub);
+                        blk[a * deg + b] = v;
+                        blk[b * deg + a] = v;
+                    }
+                }
+            }
+        };
+        for_bubble_chunks(&mut self.value, &self.offset, parallel, fill);
+    }
+
+    /// out = A v: v gathered into slot order, each bubble's block times its slots, and the
+    /// two slots of every contact added (i's first, as the sum of eq. 11 reads).
+    fn apply(&mut self, cs: &ContactStore, v: &[Real], out: &mut [Real]) {
+        let n = cs.n_bubbles_indexed();
+        let parallel = n >= PARALLEL_MIN_BUBBLES;
+        let n_slots = 2 * cs.len();
+        self.slot_in.resize(n_slots, 0.0);
+        self.slot_out.resize(n_slots, 0.0);
+        let gather = |(s, x): (usize, &mut Real)| *x = v[cs.slot_contact(s)];
+        if parallel {
+            self.slot_in
+                .par_iter_mut()
+                .with_min_len(ELEMENTS_PER_TASK)
+                .enumerate()
+                .for_each(gather);
+        } else {
+            self.slot_in.iter_mut().enumerate().for_each(gather);
+        }
+        let (value, offset, slot_in) = (&self.value, &self.offset, &self.slot_in);
+        let product = |bubbles: Range<usize>, rows: &mut [Real]| {
+            let first = cs.slots_of(bubbles.start).start;
+            for bubble in bubbles {
+                let slots = cs.slots_of(bubble);
+                let deg = slots.len();
+                let blk = &value[offset[bubble]..offset[bubble + 1]];
+                let x = &slot_in[slots.clone()];
+                for (row, y) in rows[slots.start - first..slots.end - first]
+                    .iter_mut()
+                    .enumerate()
+                {
+                    let mut acc = 0.0;
+                    for (k, xk) in blk[row * deg..(row + 1) * deg].iter().zip(x) {
+                        acc += k * xk;
+                    }
+                    *y = acc;
+                }
+            }
+        };
+        let slot_bounds: Vec<usize> = (0..=n)
+            .map(|b| if b < n { cs.slots_of(b).start } else { n_slots })
+            .collect();
+        for_bubble_chunks(&mut self.slot_out, &slot_bounds, parallel, product);
+        let slot_out = &self.slot_out;
+        let scatter = |(c, y): (usize, &mut Real)| {
+            let [si, sj] = cs.slots_of_contact(c);
+            *y = slot_out[si] + slot_out[sj];
+        };
+        if parallel {
+            out.par_iter_mut()
+                .with_min_len(ELEMENTS_PER_TASK)
+                .enumerate()
+                .for_each(scatter);
+        } else {
+            out.iter_mut().enumerate().for_each(scatter);
+        }
+    }
+}
+
+/// Call `f(bubbles, data[bounds[first]..bounds[last + 1]])` on consecutive runs of
+/// `BUBBLES_PER_TASK` bubbles, in parallel if `parallel`, else once over all bubbles.
+/// `bounds[b]` is where bubble b's data starts (`bounds.len()` = bubbles + 1).
+fn for_bubble_chunks(
+    data: &mut [Real],
+    bounds: &[usize],
+    parallel: bool,
+    f: impl Fn(Range<usize>, &mut [Real]) + Sync,
+) {
+    let n = bounds.len() - 1;
+    if n == 0 {
+        return;
+    }
+    if !parallel {
+        f(0..n, &mut data[..bounds[n]]);
+        return;
+    }
+    let mut chunks = Vec::with_capacity(n.div_ceil(BUBBLES_PER_TASK));
+    let mut rest = &mut data[..bounds[n]];
+    for first in (0..n).step_by(BUBBLES_PER_TASK) {
+        let last = (first + BUBBLES_PER_TASK).min(n);
+        let (chunk, tail) = rest.split_at_mut(bounds[last] - bounds[first]);
+        chunks.push((first..last, chunk));
+        rest = tail;
+    }
+    chunks
+        .into_par_iter()
+        .for_each(|(bubbles, chunk)| f(bubbles, chunk));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{IVec2, Vec2};
+    use crate::morse_witten::g;
+    use crate::space::PeriodicBox;
+
+    /// A jittered square lattice of `side`² bubbles with random radii, every bubble paired
+    /// with its right and upper neighbours (four slots each), and a random vector.
+    fn lattice(side: usize) -> (ContactStore, Vec<Real>, Vec<Real>) {
+        let bx = PeriodicBox::new(2.0 * side as Real, 2.0 * side as Real).unwrap();
+        let mut state: u64 = 12345;
+        let mut uniform = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as Real / (1u64 << 53) as Real
+        };
+        let n = side * side;
+        let mut pos = Vec::with_capacity(n);
+        let mut radii = Vec::with_capacity(n);
+        for y in 0..side {
+            for x in 0..side {
+                let jitter = Vec2::new(uniform() - 0.5, uniform() - 0.5) * 0.2;
+                pos.push(Vec2::new(2.0 * x as Real + 1.0, 2.0 * y as Real + 1.0) + jitter);
+                radii.push(0.9 + 0.2 * uniform());
+            }
+        }
+        let mut cs = ContactStore::new();
+        for y in 0..side {
+            for x in 0..side {
+                let b = (y * side + x) as u32;
+                let right = (y * side + (x + 1) % side) as u32;
+                let up = (((y + 1) % side) * side + x) as u32;
+                let sx = IVec2::new(((x + 1) / side) as i32, 0);
+                let sy = IVec2::new(0, ((y + 1) / side) as i32);
+                for (partner, shift) in [(right, sx), (up, sy)] {
+                    let (i, j, sx, sy) = crate::contacts::canonical_key(b, partner, shift);
+                    cs.push(i, j, IVec2::new(sx, sy), 0.0);
+                }
+            }
+        }
+        cs.refresh_geometry(&bx, &pos);
+        cs.index(n);
+        let v = (0..cs.len()).map(|_| uniform()).collect();
+        (cs, radii, v)
+    }
+
+    /// (A v)_c of eq. (11) straight from the definition: for each end b of c, the sum over
+    /// the contacts t of b of −(R_b/2π) g(θ_c − θ_t) v_t, θ from atan2 of the directions.
+    fn a_times_v_by_definition(cs: &ContactStore, radii: &[Real], v: &[Real]) -> Vec<Real> {
+        let angle = |s: usize| {
+            let u = cs.slot_direction(s);
+            u.y.atan2(u.x)
+        };
+        (0..cs.len())
+            .map(|c| {
+                let mut sum = 0.0;
+                for s in cs.slots_of_contact(c) {
+                    let bubble = match cs.slot_side(s) {
+                        Side::I => cs.i[c] as usize,
+                        Side::J => cs.j[c] as usize,
+                    };
+                    for t in cs.slots_of(bubble) {
+                        let k = -radii[bubble] / (2.0 * PI) * g(angle(s) - angle(t));
+                        sum += k * v[cs.slot_contact(t)];
+                    }
+                }
+                sum
+            })
+            .collect()
+    }
+
+    #[test]
+    fn product_with_a_matches_its_definition() {
+        let (cs, radii, v) = lattice(12);
+        let mut blocks = Blocks::default();
+        blocks.build(&cs, &radii);
+        let mut out = vec![0.0; cs.len()];
+        blocks.apply(&cs, &v, &mut out);
+        let reference = a_times_v_by_definition(&cs, &radii, &v);
+        for (a, b) in out.iter().zip(&reference) {
+            assert!((a - b).abs() < 1e-13, "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn parallel_blocks_give_the_same_bits_on_any_thread_count() {
+        // 96² bubbles: above PARALLEL_MIN_BUBBLES, so blocks and products go through rayon.
+        let side = 96;
+        assert!(side * side >= PARALLEL_MIN_BUBBLES);
+        let (cs, radii, v) = lattice(side);
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut blocks = Blocks::default();
+                blocks.build(&cs, &radii);
+                let mut out = vec![0.0; cs.len()];
+                blocks.apply(&cs, &v, &mut out);
+                (blocks.value.clone(), out)
+            })
+        };
+        let (one, three) = (run(1), run(3));
+        assert!(one
+            .0
+            .iter()
+            .zip(&three.0)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(one
+            .1
+            .iter()
+            .zip(&three.1)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        let reference = a_times_v_by_definition(&cs, &radii, &v);
+        for (a, b) in one.1.iter().zip(&reference) {
+            assert!((a - b).abs() < 1e-13, "{a} vs {b}");
         }
     }
 }

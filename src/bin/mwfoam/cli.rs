@@ -133,8 +133,9 @@ pub struct SolveArgs {
     /// Iteration cap per relaxation (FIRE steps or paper iterations).
     #[arg(long, default_value_t = 200_000, value_name = "K")]
     pub max_iterations: usize,
-    /// Worker threads (default: all cores). A single relaxation runs on one thread; results
-    /// never depend on this number.
+    /// Worker threads (default: all cores). A relaxation of 8192 bubbles or more shares
+    /// them (the per-bubble blocks of eq. 10 are built and applied in parallel); a smaller
+    /// one runs on one thread. Results never depend on this number.
     #[arg(long, value_name = "T")]
     pub threads: Option<usize>,
 }
