@@ -418,8 +418,11 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams, newton: bool) -> Sch
             outcome.stop = StopReason::Converged;
             break;
         }
-        // A force error δF ≈ 2 × residual per contact must stay far below the net force.
-        state.settings.tolerance = (1e-3 * fmax).clamp(tight, 1e-6);
+        // A force error δF ≈ 2 × residual per contact must stay far below the net force:
+        // residual ≤ 1e-2 fmax keeps the error of a net force below ~0.1 fmax. Measured
+        // (BENCHMARKS.md, "Force-solve accuracy during FIRE"): 35–40 % fewer CG iterations
+        // than 1e-3 fmax capped at 1e-6, the same number of FIRE steps; 1e-1 fmax stalls FIRE.
+        state.settings.tolerance = (1e-2 * fmax).clamp(tight, 1e-4);
         if let Some(driver) = newton.as_mut() {
             if fmax <= NEWTON_RETRY_DROP * driver.failed_at {
                 let before = cand.clone();
