@@ -32,7 +32,7 @@
 //! | `contact_details` | [{i, j, shift, force, x_ij, x_ji}, …] | contact c joins bubble i to the image `shift` = [sx, sy] of bubble j (vector c_j + (sx Lx, sy Ly) − c_i); `x_ij` is the deformation of the lower index i, `x_ji` that of j |
 //! | `bubble_energy` | [ε_0, …] | energy of every bubble, eq. (18) |
 //! | `scheme` | string | `fire` or `paper` |
-//! | `parameters` | object | the [`crate::solver::SolverParams`]: `tolerance` (net force), `relative_tolerance` (net force / mean contact force, 0 = off), `deformation_tolerance`, `overlap_tolerance`, `negative_force_tolerance`, `max_iterations`, `skin`, `paper` {`damping`, `step`}, `fire` {`dt_initial`, `dt_max`, `n_min`, `f_inc`, `f_dec`, `alpha_start`, `f_alpha`} |
+//! | `parameters` | object | the [`crate::solver::SolverParams`]: `tolerance` (net force), `relative_tolerance` (net force / mean contact force, 0 = off), `deformation_tolerance`, `overlap_tolerance`, `negative_force_tolerance`, `max_iterations`, `skin`, `paper` {`damping`, `step`}, `fire` {`dt_initial`, `dt_max`, `n_min`, `f_inc`, `f_dec`, `alpha_start`, `f_alpha`, `reuse_blocks`} |
 //! | `seed` | integer or null | the seed that generated the configuration |
 //! | `command` | string or null | the command line that made the file |
 //!
@@ -146,6 +146,7 @@ pub struct FireRecord {
     pub f_dec: Real,
     pub alpha_start: Real,
     pub f_alpha: Real,
+    pub reuse_blocks: bool,
 }
 
 impl Default for FireRecord {
@@ -159,6 +160,7 @@ impl Default for FireRecord {
             f_dec: f.f_dec,
             alpha_start: f.alpha_start,
             f_alpha: f.f_alpha,
+            reuse_blocks: f.reuse_blocks,
         }
     }
 }
@@ -209,6 +211,7 @@ impl From<&SolverParams> for ParamsRecord {
                 f_dec: p.fire.f_dec,
                 alpha_start: p.fire.alpha_start,
                 f_alpha: p.fire.f_alpha,
+                reuse_blocks: p.fire.reuse_blocks,
             },
         }
     }
@@ -240,6 +243,7 @@ impl ParamsRecord {
                 f_dec: self.fire.f_dec,
                 alpha_start: self.fire.alpha_start,
                 f_alpha: self.fire.f_alpha,
+                reuse_blocks: self.fire.reuse_blocks,
             },
         }
     }

@@ -54,6 +54,8 @@ struct ForceState {
     list: NeighbourList,
     solver: ForceSolver,
     settings: ForceSolveSettings,
+    /// Error a kept g-matrix block may add to a residual (0: rebuild every block).
+    block_budget: Real,
 }
 
 impl ForceState {
@@ -93,7 +95,8 @@ impl ForceState {
             }
             cand.refresh_geometry(&self.bx, pos);
             cand.index(n);
-            self.solver.prepare(&cand, &self.radii);
+            self.solver
+                .prepare_reusing_blocks(&cand, &self.radii, self.block_budget);
             if let Err(failure) = self.solver.solve(&mut cand, &self.settings) {
                 return Err(Box::new((cand, failure)));
             }
@@ -348,6 +351,7 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams, newton: bool) -> Sch
         list: NeighbourList::new(params.skin),
         solver: ForceSolver::new(),
         settings: ForceSolveSettings::default(),
+        block_budget: 0.0,
     };
     // The force solve is exact to this KKT residual (length units) wherever the state is
     // judged; while FIRE is far from equilibrium a looser, force-proportional one suffices.
@@ -402,8 +406,10 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams, newton: bool) -> Sch
         let mean_force = if count > 0 { sum / count as Real } else { 0.0 };
         if fmax <= params.tolerances.net_force_limit(mean_force) {
             if state.settings.tolerance > tight {
-                // Judge the state only with exact forces: re-solve tightly, check again.
+                // Judge the state only with exact forces: re-solve tightly with every block
+                // rebuilt, check again.
                 state.settings.tolerance = tight;
+                state.block_budget = 0.0;
                 match state.evaluate(&pos, &cand) {
                     Ok(next) => {
                         cand = next;
@@ -423,6 +429,11 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams, newton: bool) -> Sch
         // (BENCHMARKS.md, "Force-solve accuracy during FIRE"): 35–40 % fewer CG iterations
         // than 1e-3 fmax capped at 1e-6, the same number of FIRE steps; 1e-1 fmax stalls FIRE.
         state.settings.tolerance = (1e-2 * fmax).clamp(tight, 1e-4);
+        state.block_budget = if fp.reuse_blocks && state.settings.tolerance > tight {
+            state.settings.tolerance
+        } else {
+            0.0
+        };
         if let Some(driver) = newton.as_mut() {
             if fmax <= NEWTON_RETRY_DROP * driver.failed_at {
                 let before = cand.clone();

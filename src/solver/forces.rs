@@ -30,6 +30,7 @@
 
 use crate::contacts::{ContactStore, Side};
 use crate::math::Real;
+use crate::math::{IVec2, Vec2};
 use crate::morse_witten::{g_from_angle, quadratic_coefficient};
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -106,8 +107,21 @@ impl ForceSolver {
 
     /// Set up the problem for the candidate pairs `cs` (geometry refreshed and indexed).
     pub fn prepare(&mut self, cs: &ContactStore, radii: &[Real]) {
+        self.prepare_reusing_blocks(cs, radii, 0.0);
+    }
+
+    /// [`Self::prepare`], keeping the block of a bubble from the previous call where its
+    /// candidates are the same and their directions have turned so little that the block's
+    /// error adds at most `residual_budget` (length units) to any residual s_c — given the
+    /// warm-start forces in `cs.force`. A budget of 0 rebuilds every block that moved.
+    pub fn prepare_reusing_blocks(
+        &mut self,
+        cs: &ContactStore,
+        radii: &[Real],
+        residual_budget: Real,
+    ) {
         let m = cs.len();
-        self.blocks.build(cs, radii);
+        self.blocks.build(cs, radii, residual_budget);
         self.radius.clear();
         self.radius.extend_from_slice(radii);
         self.q.clear();
@@ -135,6 +149,11 @@ impl ForceSolver {
         }
         self.free.clear();
         self.free.resize(m, true);
+    }
+
+    /// Bubbles whose block the last prepare computed; the others kept theirs.
+    pub fn blocks_rebuilt(&self) -> usize {
+        self.blocks.rebuilt
     }
 
     fn energy(&self, f: &[Real], af: &[Real]) -> Real {
@@ -365,79 +384,143 @@ const BUBBLES_PER_TASK: usize = 1024;
 const PARALLEL_MIN_BUBBLES: usize = 8 * BUBBLES_PER_TASK;
 /// Slots or contacts per parallel task of the element-wise loops.
 const ELEMENTS_PER_TASK: usize = 8192;
+/// Largest turn of a slot direction (radians) over which a block is kept, whatever the
+/// forces: bounds the error of a block whose bubble carries no force yet.
+const MAX_TURN: Real = 1e-3;
 
 /// The per-bubble blocks K_b[s,t] = −(R_b/2π) g(θ_s − θ_t) of A = Σ_b R_b G_b (eq. 10),
 /// row-major, and the slot-space buffers of the product A·v.
 #[derive(Debug, Clone, Default)]
 struct Blocks {
-    /// Start of bubble b's block in `value`.
-    offset: Vec<usize>,
-    value: Vec<Real>,
-    /// Slot angles atan2(u_y, u_x).
-    angle: Vec<Real>,
+    current: BlockLayout,
+    /// The layout of the build before, whose blocks the next build may keep.
+    previous: BlockLayout,
+    /// Bubbles whose block the last build computed (the others were kept).
+    rebuilt: usize,
     /// v gathered into slot order, and the rows of the blocks times it.
     slot_in: Vec<Real>,
     slot_out: Vec<Real>,
 }
 
+/// The blocks of one build, and what they were computed for.
+#[derive(Debug, Clone, Default)]
+struct BlockLayout {
+    /// Start of bubble b's block in `value`, and of its slots.
+    offset: Vec<usize>,
+    slot_offset: Vec<usize>,
+    value: Vec<Real>,
+    /// Per slot: the partner and image shift seen from the slot's bubble, and the direction
+    /// the bubble's block was computed at (kept with the block).
+    partner: Vec<(u32, IVec2)>,
+    reference: Vec<Vec2>,
+}
+
 impl Blocks {
     fn of(&self, bubble: usize) -> &[Real] {
-        &self.value[self.offset[bubble]..self.offset[bubble + 1]]
+        let c = &self.current;
+        &c.value[c.offset[bubble]..c.offset[bubble + 1]]
     }
 
     /// The blocks of the candidate pairs `cs`: one atan2 per slot; the angle between two
     /// slots follows by subtraction and its sine and cosine from the dot and cross products
     /// of the unit vectors. A block is symmetric (g is even): each pair is evaluated once.
-    fn build(&mut self, cs: &ContactStore, radii: &[Real]) {
+    ///
+    /// A bubble's previous block is kept if its slots join the same partners (and images)
+    /// and no slot direction has moved by more than δ_b = π budget / ((π + ½) R_b ΣF_b)
+    /// from the directions the block was computed at: with |g′| ≤ π + ½ (eq. 2) every entry
+    /// is then off by at most (R_b/2π)(π + ½) 2δ_b, and a row times the forces by at most
+    /// `budget`.
+    fn build(&mut self, cs: &ContactStore, radii: &[Real], budget: Real) {
         let n = cs.n_bubbles_indexed();
         let n_slots = 2 * cs.len();
-        self.offset.clear();
-        self.offset.push(0);
+        std::mem::swap(&mut self.current, &mut self.previous);
+        let (new, previous) = (&mut self.current, &self.previous);
+        let same_bubbles = previous.slot_offset.len() == n + 1;
+        new.offset.clear();
+        new.offset.push(0);
+        new.slot_offset.clear();
+        new.slot_offset.push(0);
+        new.partner.clear();
+        new.reference.clear();
+        let mut reuse = Vec::with_capacity(n);
         let mut total = 0;
         for bubble in 0..n {
-            total += cs.degree(bubble) * cs.degree(bubble);
-            self.offset.push(total);
+            let slots = cs.slots_of(bubble);
+            let deg = slots.len();
+            total += deg * deg;
+            new.offset.push(total);
+            new.slot_offset.push(slots.end);
+            let mut force_sum = 0.0;
+            for s in slots.clone() {
+                let c = cs.slot_contact(s);
+                let shift = match cs.slot_side(s) {
+                    Side::I => cs.shift[c],
+                    Side::J => -cs.shift[c],
+                };
+                new.partner.push((cs.slot_partner(s) as u32, shift));
+                force_sum += cs.force[c].max(0.0);
+            }
+            let old = if same_bubbles {
+                previous.slot_offset[bubble]..previous.slot_offset[bubble + 1]
+            } else {
+                0..0
+            };
+            let turn = if budget > 0.0 {
+                (PI * budget / ((PI + 0.5) * radii[bubble] * force_sum)).min(MAX_TURN)
+            } else {
+                0.0
+            };
+            let kept = same_bubbles
+                && old.len() == deg
+                && deg > 0
+                && previous.partner[old.clone()] == new.partner[slots.clone()]
+                && slots
+                    .clone()
+                    .zip(old.clone())
+                    .all(|(s, o)| (cs.slot_direction(s) - previous.reference[o]).length() <= turn);
+            if kept {
+                new.reference.extend_from_slice(&previous.reference[old]);
+            } else {
+                new.reference.extend(slots.map(|s| cs.slot_direction(s)));
+            }
+            reuse.push(kept);
         }
-        self.value.resize(total, 0.0);
-        self.angle.resize(n_slots, 0.0);
+        debug_assert_eq!(new.reference.len(), n_slots);
+        self.rebuilt = reuse.iter().filter(|k| !**k).count();
+        new.value.resize(total, 0.0);
         let parallel = n >= PARALLEL_MIN_BUBBLES;
-        let slot_angle = |(s, angle): (usize, &mut Real)| {
-            let u = cs.slot_direction(s);
-            *angle = u.y.atan2(u.x);
-        };
-        if parallel {
-            self.angle
-                .par_iter_mut()
-                .with_min_len(ELEMENTS_PER_TASK)
-                .enumerate()
-                .for_each(slot_angle);
-        } else {
-            self.angle.iter_mut().enumerate().for_each(slot_angle);
-        }
-        let angle = &self.angle;
+        let (reuse, old) = (&reuse, previous);
         let fill = |bubbles: Range<usize>, values: &mut [Real]| {
             let mut at = 0;
+            let mut angle = Vec::new();
             for bubble in bubbles {
                 let slots = cs.slots_of(bubble);
                 let deg = slots.len();
-                let scale = -radii[bubble] / (2.0 * PI);
                 let blk = &mut values[at..at + deg * deg];
                 at += deg * deg;
+                if reuse[bubble] {
+                    blk.copy_from_slice(&old.value[old.offset[bubble]..old.offset[bubble + 1]]);
+                    continue;
+                }
+                let scale = -radii[bubble] / (2.0 * PI);
+                angle.clear();
+                angle.extend(slots.clone().map(|s| {
+                    let u = cs.slot_direction(s);
+                    u.y.atan2(u.x)
+                }));
                 for a in 0..deg {
                     blk[a * deg + a] = scale * G_AT_ZERO;
-                    let sa = slots.start + a;
-                    let ua = cs.slot_direction(sa);
+                    let ua = cs.slot_direction(slots.start + a);
                     for b in a + 1..deg {
-                        let sb = slots.start + b;
-                        let ub = cs.slot_direction(sb);
-                        let v = scale * g_from_angle(angle[sa] - angle[sb], ua, ub);
+                        let ub = cs.slot_direction(slots.start + b);
+                        let v = scale * g_from_angle(angle[a] - angle[b], ua, ub);
                         blk[a * deg + b] = v;
                         blk[b * deg + a] = v;
                     }
                 }
             }
         };
-        for_bubble_chunks(&mut self.value, &self.offset, parallel, fill);
+        for_bubble_chunks(&mut new.value, &new.offset, parallel, fill);
     }
 
     /// out = A v: v gathered into slot order, each bubble's block times its slots, and the
@@ -458,7 +541,8 @@ impl Blocks {
         } else {
             self.slot_in.iter_mut().enumerate().for_each(gather);
         }
-        let (value, offset, slot_in) = (&self.value, &self.offset, &self.slot_in);
+        let (value, offset) = (&self.current.value, &self.current.offset);
+        let slot_in = &self.slot_in;
         let product = |bubbles: Range<usize>, rows: &mut [Real]| {
             let first = cs.slots_of(bubbles.start).start;
             for bubble in bubbles {
@@ -531,13 +615,20 @@ fn for_bubble_chunks(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::{IVec2, Vec2};
     use crate::morse_witten::g;
     use crate::space::PeriodicBox;
 
+    struct Lattice {
+        cs: ContactStore,
+        radii: Vec<Real>,
+        v: Vec<Real>,
+        bx: PeriodicBox,
+        pos: Vec<Vec2>,
+    }
+
     /// A jittered square lattice of `side`² bubbles with random radii, every bubble paired
     /// with its right and upper neighbours (four slots each), and a random vector.
-    fn lattice(side: usize) -> (ContactStore, Vec<Real>, Vec<Real>) {
+    fn lattice(side: usize) -> Lattice {
         let bx = PeriodicBox::new(2.0 * side as Real, 2.0 * side as Real).unwrap();
         let mut state: u64 = 12345;
         let mut uniform = move || {
@@ -573,7 +664,13 @@ mod tests {
         cs.refresh_geometry(&bx, &pos);
         cs.index(n);
         let v = (0..cs.len()).map(|_| uniform()).collect();
-        (cs, radii, v)
+        Lattice {
+            cs,
+            radii,
+            v,
+            bx,
+            pos,
+        }
     }
 
     /// (A v)_c of eq. (11) straight from the definition: for each end b of c, the sum over
@@ -603,9 +700,9 @@ mod tests {
 
     #[test]
     fn product_with_a_matches_its_definition() {
-        let (cs, radii, v) = lattice(12);
+        let Lattice { cs, radii, v, .. } = lattice(12);
         let mut blocks = Blocks::default();
-        blocks.build(&cs, &radii);
+        blocks.build(&cs, &radii, 0.0);
         let mut out = vec![0.0; cs.len()];
         blocks.apply(&cs, &v, &mut out);
         let reference = a_times_v_by_definition(&cs, &radii, &v);
@@ -619,7 +716,7 @@ mod tests {
         // 96² bubbles: above PARALLEL_MIN_BUBBLES, so blocks and products go through rayon.
         let side = 96;
         assert!(side * side >= PARALLEL_MIN_BUBBLES);
-        let (cs, radii, v) = lattice(side);
+        let Lattice { cs, radii, v, .. } = lattice(side);
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -627,10 +724,10 @@ mod tests {
                 .unwrap();
             pool.install(|| {
                 let mut blocks = Blocks::default();
-                blocks.build(&cs, &radii);
+                blocks.build(&cs, &radii, 0.0);
                 let mut out = vec![0.0; cs.len()];
                 blocks.apply(&cs, &v, &mut out);
-                (blocks.value.clone(), out)
+                (blocks.current.value.clone(), out)
             })
         };
         let (one, three) = (run(1), run(3));
@@ -647,6 +744,64 @@ mod tests {
         let reference = a_times_v_by_definition(&cs, &radii, &v);
         for (a, b) in one.1.iter().zip(&reference) {
             assert!((a - b).abs() < 1e-13, "{a} vs {b}");
+        }
+    }
+
+    /// (A·v) with the blocks built for `cs`, optionally after a build for `before`.
+    fn product(
+        before: Option<&ContactStore>,
+        cs: &ContactStore,
+        radii: &[Real],
+        budget: Real,
+        v: &[Real],
+    ) -> (Vec<Real>, usize) {
+        let mut blocks = Blocks::default();
+        if let Some(b) = before {
+            blocks.build(b, radii, 0.0);
+        }
+        blocks.build(cs, radii, budget);
+        let mut out = vec![0.0; cs.len()];
+        blocks.apply(cs, v, &mut out);
+        (out, blocks.rebuilt)
+    }
+
+    #[test]
+    fn kept_blocks_stay_within_the_residual_budget() {
+        let Lattice {
+            mut cs,
+            radii,
+            v,
+            bx,
+            pos,
+        } = lattice(12);
+        let n = pos.len();
+        cs.force = v.iter().map(|x| 0.2 * x).collect();
+        let before = cs.clone();
+        let budget = 1e-6;
+        // Moves of 1e-9 keep every block, 4e-6 some (turns near the bound), 1e-2 none.
+        for (amplitude, kept_some, kept_all) in [
+            (1e-9, true, true),
+            (4e-6, true, false),
+            (1e-2, false, false),
+        ] {
+            let moved: Vec<Vec2> = pos
+                .iter()
+                .enumerate()
+                .map(|(k, p)| *p + amplitude * Vec2::new((k as Real).sin(), (k as Real).cos()))
+                .collect();
+            cs.refresh_geometry(&bx, &moved);
+            let (kept, rebuilt) = product(Some(&before), &cs, &radii, budget, &cs.force);
+            let (exact, _) = product(None, &cs, &radii, 0.0, &cs.force);
+            assert_eq!(
+                (rebuilt < n, rebuilt == 0),
+                (kept_some, kept_all),
+                "{rebuilt} of {n}"
+            );
+            // Each contact's entry of A·F is two block rows, each off by at most the budget.
+            for (a, b) in kept.iter().zip(&exact) {
+                assert!((a - b).abs() <= 2.0 * budget, "{a} vs {b}");
+            }
+            assert_eq!(kept_some, kept.iter().zip(&exact).any(|(a, b)| a != b));
         }
     }
 }

@@ -109,6 +109,11 @@ pub struct FireParams {
     /// α decay. Default 0.9 (FIRE's usual 0.99 took 1.6× / 1.2× more steps on 100- / 300-
     /// bubble foams compressed 0.25 → 0.14: `examples/fire_tuning.rs`).
     pub f_alpha: Real,
+    /// Keep a bubble's g-matrix block (eq. 10) from one FIRE step to the next while its
+    /// candidates are the same and their directions turn so little that the block's error
+    /// stays below the step's force-solve tolerance (`solver::forces`). Default true; the
+    /// state judged converged is always solved with every block rebuilt.
+    pub reuse_blocks: bool,
 }
 
 impl Default for FireParams {
@@ -121,6 +126,7 @@ impl Default for FireParams {
             f_dec: 0.5,
             alpha_start: 0.25,
             f_alpha: 0.9,
+            reuse_blocks: true,
         }
     }
 }
