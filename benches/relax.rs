@@ -9,7 +9,7 @@
 //!   count are printed (a jammed foam never meets its criterion: contact flicker).
 //!   A workload whose first run takes more than [`single_run_above`] is timed by that one
 //!   run only (`[relax] … single run`), not by criterion, which would need ten more.
-//! - `sweep/newton/100` (the default scheme): a 100-bubble foam from its equilibrium at φ = 0.19 stepped through
+//! - `sweep/fire/100` (the default scheme): a 100-bubble foam from its equilibrium at φ = 0.19 stepped through
 //!   φ = 0.180, 0.179, …, 0.120 (61 steps, affine compression + default relaxation each).
 //! - `tolerance/<scheme>-N<N>/<tol>`: N = 100 and 1000, φ = 0.14 (start as above), net-force
 //!   tolerance 1e-2 … 1e-8 γ: the time to reach it (quick mode: N = 100, the default scheme,
@@ -18,6 +18,11 @@
 //!   printed (`[tolerance] …`): ε (eq. 18), centre positions (largest displacement of a
 //!   non-rattler after removing the mean), contact forces (largest difference over the union
 //!   of both networks).
+//!
+//! - `skip/g-blocks-<kept|rebuilt>/N`, N = 100 and 1000 (quick mode: 100), φ = 0.14 (start
+//!   as above): the default relaxation with `fire.reuse_blocks` on and off — the saving of
+//!   keeping a bubble's g-matrix block while its contact directions barely turn. The two
+//!   runs follow slightly different trajectories, so iterations are printed too.
 //!
 //! Everything runs on one rayon thread unless `MWFOAM_BENCH_THREADS` says otherwise.
 //! `MWFOAM_BENCH_SINGLE_RUN_S=<s>` lowers the single-run thresholds (to fit the whole
@@ -328,9 +333,38 @@ fn tolerance_ladder(c: &mut Criterion<Clock>) {
     group.finish();
 }
 
+fn block_reuse(c: &mut Criterion<Clock>) {
+    let mut group = c.benchmark_group("skip");
+    let clock = Clock::from_env();
+    let sizes: Vec<usize> = [100, 1000]
+        .into_iter()
+        .filter(|&n| n <= common::disordered_max_n() && n <= common::max_n())
+        .filter(|&n| !common::quick() || n <= 100)
+        .collect();
+    for n in sizes {
+        let foam = start(n, 0.14);
+        for reuse in [true, false] {
+            let mut p = SolverParams::default();
+            p.fire.reuse_blocks = reuse;
+            let label = format!("g-blocks-{}", if reuse { "kept" } else { "rebuilt" });
+            let id = BenchmarkId::new(label.clone(), n);
+            bench_relax(
+                &mut group,
+                &clock,
+                id,
+                &label,
+                &foam,
+                &p,
+                single_run_above(),
+            );
+        }
+    }
+    group.finish();
+}
+
 criterion_group! {
     name = benches;
     config = common::criterion();
-    targets = sweep, tolerance_ladder, relax_vs_n
+    targets = sweep, block_reuse, tolerance_ladder, relax_vs_n
 }
 criterion_main!(benches);
