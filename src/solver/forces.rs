@@ -23,7 +23,10 @@
 //! A·v is computed in slot space: v gathered into each bubble's slots, the bubble's block
 //! times them, the two slots of a contact added. From 8192 bubbles on, the blocks are built
 //! and applied in parallel over runs of bubbles; every entry is computed the same way as on
-//! one thread, so the bits do not depend on the thread count.
+//! one thread, so the bits do not depend on the thread count. Between the solves of a FIRE
+//! relaxation a bubble keeps its block while its candidates are the same and their directions
+//! have turned by less than δ_b = π β / ((π + ½) R_b Σ F), which bounds the block's error in
+//! any residual by the budget β (from |g′| ≤ π + ½, eq. 2); see `Blocks::build`.
 
 // The per-contact vectors are parallel structure-of-arrays, indexed together by contact.
 #![allow(clippy::needless_range_loop)]
