@@ -24,7 +24,9 @@
 //!    Σ_t M[s,t] F_t = x_is + q_is (F_is⁽ⁿ⁾)², M[s,t] = −(R_i/2π) g(θ_s − θ_t), q_is from
 //!    [`quadratic_coefficient`]; then F_is = a F_t + (1 − a) F_is⁽ⁿ⁾. Each bubble yields its own
 //!    value of every one of its contact forces: F_ij from i's solve and F_ji from j's solve are
-//!    kept apart (per-contact, per-side scratch) until step 5.
+//!    kept apart (per-contact, per-side scratch) until step 5. M is −(R_i/2π) times a
+//!    symmetric positive definite matrix, so each system is solved by LDLᵀ without pivoting
+//!    (see `force_step`).
 //! 4. **Negative forces (section 4.2).** Each bubble nominates the contact with the most
 //!    negative of *its own* forces from step 3, if any is negative; every nominated contact is
 //!    removed. When both ends nominate the same contact it is removed once and counts as one
@@ -53,8 +55,9 @@
 //! - **Contact changes** count every creation (step 2) and every removal (step 4).
 //! - **Cap.** The iteration that reaches `params.max_iterations` completes (step 7
 //!   included) and the solve stops with [`StopReason::IterationCap`].
-//! - **Non-finite values.** A per-bubble matrix with a pivot below 1e-13 of its largest entry
-//!   (two contacts in the same direction), a non-finite force, or two coinciding centres stop
+//! - **Non-finite values.** A per-bubble matrix whose LDLᵀ factorisation meets a pivot not
+//!   above 1e-13 of its largest entry (two contacts in the same direction; rounding can make
+//!   such a pivot zero or negative), a non-finite force, or two coinciding centres stop
 //!   the solve with [`StopReason::NonFinite`] naming the bubble(s). Non-finite values never
 //!   enter the state: forces from step 3 live in scratch until checked.
 //! - **Divergence** ([`StopReason::Diverged`]): Σ_k |F_ik| on some bubble exceeds
@@ -79,8 +82,10 @@
 //!
 //! # Cost
 //!
-//! Linear in N per iteration: the neighbour list is O(N), each bubble's dense solve is
-//! O(deg³) on stack arrays (degree ≤ 16; a reused heap buffer above), and contacts are kept
+//! Linear in N per iteration: the neighbour list is O(N), each bubble's LDLᵀ solve is
+//! O(deg³/6) on stack arrays (degree ≤ 16; a reused heap buffer above), with the slot
+//! directions, angles and eq. (10) coefficients gathered once per iteration (the
+//! coefficients once per change of the network), and contacts are kept
 //! sorted by merging (in place, from the back) so that no search or hash is needed. Buffers are
 //! reused across iterations; the loop allocates only when a buffer grows.
 
@@ -150,6 +155,15 @@ struct Network {
     slot_contact: Vec<u32>,
     /// True if the slot is the i end of its contact.
     slot_is_i: Vec<bool>,
+    /// The bubble at the other end.
+    slot_partner: Vec<u32>,
+    /// q of the quadratic term of eq. (10) on the slot's bubble ([`quadratic_coefficient`]).
+    slot_q: Vec<Real>,
+    /// Unit direction from the slot's bubble towards its partner (from `normal`, see
+    /// [`Self::slot_geometry`]).
+    slot_dir: Vec<Vec2>,
+    /// Its direction angle in (−π, π].
+    slot_angle: Vec<Real>,
     fill: Vec<u32>,
     indexed: bool,
 }
@@ -257,8 +271,11 @@ impl Network {
         Ok(())
     }
 
-    /// Rebuild the per-bubble view (counting sort; slots in contact order).
-    fn index(&mut self, n: usize) {
+    /// Rebuild the per-bubble view (counting sort; slots in contact order), with the
+    /// partner and the eq. (10) coefficient q of every slot. Slot geometry is left to
+    /// [`Self::slot_geometry`].
+    fn index(&mut self, radii: &[Real]) {
+        let n = radii.len();
         self.offsets.clear();
         self.offsets.resize(n + 1, 0);
         for c in 0..self.len() {
@@ -269,54 +286,44 @@ impl Network {
             self.offsets[b + 1] += self.offsets[b];
         }
         let total = 2 * self.len();
-        self.slot_contact.clear();
         self.slot_contact.resize(total, 0);
-        self.slot_is_i.clear();
         self.slot_is_i.resize(total, false);
+        self.slot_partner.resize(total, 0);
+        self.slot_q.resize(total, 0.0);
+        self.slot_dir.resize(total, Vec2::ZERO);
+        self.slot_angle.resize(total, 0.0);
         self.fill.clear();
         self.fill.extend_from_slice(&self.offsets[..n]);
         for c in 0..self.len() {
-            for (b, is_i) in [(self.i[c], true), (self.j[c], false)] {
+            let (i, j) = (self.i[c], self.j[c]);
+            for (b, partner, is_i) in [(i, j, true), (j, i, false)] {
                 let s = self.fill[b as usize] as usize;
                 self.fill[b as usize] += 1;
                 self.slot_contact[s] = c as u32;
                 self.slot_is_i[s] = is_i;
+                self.slot_partner[s] = partner;
+                self.slot_q[s] = quadratic_coefficient(radii[b as usize], radii[partner as usize]);
             }
         }
         self.indexed = true;
     }
 
+    /// Copy every contact's normal and angle to its two slots, reversed (angle ± π, kept
+    /// in (−π, π]) at the j end. After [`Self::refresh_geometry`] or [`Self::index`].
+    fn slot_geometry(&mut self) {
+        for s in 0..self.slot_contact.len() {
+            let c = self.slot_contact[s] as usize;
+            let (u, a) = (self.normal[c], self.angle[c]);
+            (self.slot_dir[s], self.slot_angle[s]) = match (self.slot_is_i[s], a > 0.0) {
+                (true, _) => (u, a),
+                (false, true) => (-u, a - PI),
+                (false, false) => (-u, a + PI),
+            };
+        }
+    }
+
     fn slots(&self, b: usize) -> std::ops::Range<usize> {
         self.offsets[b] as usize..self.offsets[b + 1] as usize
-    }
-
-    /// Unit direction from the slot's bubble towards its partner.
-    fn slot_direction(&self, s: usize) -> Vec2 {
-        let c = self.slot_contact[s] as usize;
-        if self.slot_is_i[s] {
-            self.normal[c]
-        } else {
-            -self.normal[c]
-        }
-    }
-
-    /// Direction angle of [`Self::slot_direction`], in (−π, π].
-    fn slot_angle(&self, s: usize) -> Real {
-        let a = self.angle[self.slot_contact[s] as usize];
-        match (self.slot_is_i[s], a > 0.0) {
-            (true, _) => a,
-            (false, true) => a - PI,
-            (false, false) => a + PI,
-        }
-    }
-
-    fn slot_partner(&self, s: usize) -> usize {
-        let c = self.slot_contact[s] as usize;
-        if self.slot_is_i[s] {
-            self.j[c] as usize
-        } else {
-            self.i[c] as usize
-        }
     }
 
     /// ρ_b(u) of eqs. (1)–(2) with the current forces.
@@ -325,7 +332,7 @@ impl Network {
         let sum: Real = self
             .slots(b)
             .map(|s| {
-                let g = g_from_angle(theta - self.slot_angle(s), u, self.slot_direction(s));
+                let g = g_from_angle(theta - self.slot_angle[s], u, self.slot_dir[s]);
                 self.force[self.slot_contact[s] as usize] * g
             })
             .sum();
@@ -445,52 +452,37 @@ impl Snapshot {
     }
 }
 
-/// Solve `a x = rhs` in place (`a` row-major n × n, overwritten; `rhs` becomes x) by Gaussian
-/// elimination with partial pivoting. False if a pivot falls below [`SINGULAR_PIVOT`] times
-/// the largest entry or the solution is not finite.
-#[allow(clippy::needless_range_loop)]
-fn solve_dense(a: &mut [Real], rhs: &mut [Real], n: usize) -> bool {
-    let scale = a[..n * n].iter().fold(0.0, |m: Real, v| m.max(v.abs()));
-    if !(scale > 0.0 && scale.is_finite()) {
-        return false;
-    }
-    let tiny = SINGULAR_PIVOT * scale;
+/// Solve `a x = rhs` in place for a symmetric positive definite `a` (row-major n × n; only
+/// the lower triangle is read, and overwritten by the factors; `rhs` becomes x): LDLᵀ
+/// factorisation without pivoting and without square roots, then L z = rhs, D y = z,
+/// Lᵀ x = y. False if a pivot d_k is not above `tiny` (also when it is NaN) or the solution
+/// is not finite.
+fn solve_ldlt(a: &mut [Real], rhs: &mut [Real], n: usize, tiny: Real) -> bool {
     for k in 0..n {
-        let mut p = k;
-        let mut best = a[k * n + k].abs();
-        for r in k + 1..n {
-            let v = a[r * n + k].abs();
-            if v > best {
-                best = v;
-                p = r;
-            }
-        }
-        if best.is_nan() || best <= tiny {
+        let d = a[k * n + k];
+        if d.is_nan() || d <= tiny {
             return false;
         }
-        if p != k {
-            for col in k..n {
-                a.swap(k * n + col, p * n + col);
-            }
-            rhs.swap(k, p);
-        }
-        let pivot = a[k * n + k];
+        let inv = 1.0 / d;
+        // Eliminate column k below the pivot: the trailing lower triangle loses
+        // l_rk a_ck with a_ck still undivided, so the column is scaled to L only afterwards.
         for r in k + 1..n {
-            let f = a[r * n + k] / pivot;
-            if f != 0.0 {
-                for col in k + 1..n {
-                    a[r * n + col] -= f * a[k * n + col];
-                }
-                rhs[r] -= f * rhs[k];
+            let l = a[r * n + k] * inv;
+            for c in k + 1..=r {
+                a[r * n + c] -= l * a[c * n + k];
             }
+            rhs[r] -= l * rhs[k];
+        }
+        for r in k + 1..n {
+            a[r * n + k] *= inv;
         }
     }
     for k in (0..n).rev() {
-        let mut s = rhs[k];
-        for col in k + 1..n {
-            s -= a[k * n + col] * rhs[col];
+        let mut x = rhs[k] / a[k * n + k];
+        for r in k + 1..n {
+            x -= a[r * n + k] * rhs[r];
         }
-        rhs[k] = s / a[k * n + k];
+        rhs[k] = x;
     }
     rhs[..n].iter().all(|v| v.is_finite())
 }
@@ -502,6 +494,14 @@ enum SolveFailure {
 }
 
 /// Step 3 for every bubble: forces into `net.f_i` / `net.f_j`.
+///
+/// Eq. (10) with the lagged quadratic term, M F = x + q F⁽ⁿ⁾², is solved as
+/// G F = (2π/R_i)(x + q F⁽ⁿ⁾²) with G[s,t] = −g(θ_s − θ_t) = −(2π/R_i) M[s,t]. G is symmetric
+/// positive definite for distinct contact angles: −g(θ) = Σ_{n≥2} 2 cos(nθ)/(n² − 1) has
+/// positive Fourier coefficients only, and a finite sum of point masses is never a
+/// trigonometric polynomial of degree 1. So [`solve_ldlt`] needs no pivoting; a pivot not
+/// above [`SINGULAR_PIVOT`] times the largest entry, G[s,s] = −g(0) = 3/2 (eq. 3), is the
+/// singular case of two contacts in the same direction.
 fn force_step(
     net: &mut Network,
     radii: &[Real],
@@ -511,7 +511,7 @@ fn force_step(
 ) -> Result<(), SolveFailure> {
     let mut stack_m = [0.0; STACK_DEGREE * STACK_DEGREE];
     let mut stack_b = [0.0; STACK_DEGREE];
-    for bubble in 0..radii.len() {
+    for (bubble, &r) in radii.iter().enumerate() {
         let slots = net.slots(bubble);
         let deg = slots.len();
         if deg == 0 {
@@ -524,17 +524,16 @@ fn force_step(
             heap_b.resize(deg, 0.0);
             (&mut heap_m[..deg * deg], &mut heap_b[..deg])
         };
-        let r = radii[bubble];
-        let scale = -r / (2.0 * PI);
-        for (row, s) in slots.clone().enumerate() {
-            let (us, angle_s) = (net.slot_direction(s), net.slot_angle(s));
-            m[row * deg + row] = scale * -1.5; // g(0) = −3/2
-            for (col, t) in slots.clone().enumerate().skip(row + 1) {
-                let ut = net.slot_direction(t);
-                let v = scale * g_from_angle(angle_s - net.slot_angle(t), us, ut);
-                m[row * deg + col] = v;
-                m[col * deg + row] = v;
+        let dir = &net.slot_dir[slots.clone()];
+        let angle = &net.slot_angle[slots.clone()];
+        for row in 0..deg {
+            for col in 0..row {
+                m[row * deg + col] = -g_from_angle(angle[row] - angle[col], dir[row], dir[col]);
             }
+            m[row * deg + row] = G_ABS_MAX; // −g(0) = 3/2
+        }
+        let to_unit = 2.0 * PI / r;
+        for (row, s) in slots.clone().enumerate() {
             let c = net.slot_contact[s] as usize;
             let x = if net.slot_is_i[s] {
                 net.x_ij[c]
@@ -542,20 +541,18 @@ fn force_step(
                 net.x_ji[c]
             };
             let f_old = net.force[c];
-            rhs[row] = x + quadratic_coefficient(r, radii[net.slot_partner(s)]) * f_old * f_old;
+            rhs[row] = (x + net.slot_q[s] * f_old * f_old) * to_unit;
         }
-        if !solve_dense(m, rhs, deg) {
-            return Err(if rhs[..deg].iter().all(|v| v.is_finite()) {
-                SolveFailure::Singular {
+        if !solve_ldlt(m, rhs, deg, SINGULAR_PIVOT * G_ABS_MAX) {
+            return Err(match rhs[..deg].iter().position(|v| !v.is_finite()) {
+                None => SolveFailure::Singular {
                     bubble,
                     degree: deg,
-                }
-            } else {
-                let row = rhs[..deg].iter().position(|v| !v.is_finite()).unwrap_or(0);
-                SolveFailure::NonFinite {
+                },
+                Some(row) => SolveFailure::NonFinite {
                     bubble,
-                    partner: net.slot_partner(slots.start + row),
-                }
+                    partner: net.slot_partner[slots.start + row] as usize,
+                },
             });
         }
         for (row, s) in slots.enumerate() {
@@ -564,7 +561,7 @@ fn force_step(
             if !f.is_finite() {
                 return Err(SolveFailure::NonFinite {
                     bubble,
-                    partner: net.slot_partner(s),
+                    partner: net.slot_partner[s] as usize,
                 });
             }
             if net.slot_is_i[s] {
@@ -626,8 +623,9 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
 
         // 2. New contacts from eq. (17).
         if !net.indexed {
-            net.index(n);
+            net.index(&radii);
         }
+        net.slot_geometry();
         bulge.fill(0.0);
         for c in 0..net.len() {
             let f = net.force[c].abs();
@@ -683,7 +681,8 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         net.merge(&new_contacts);
         outcome.contact_changes += new_contacts.len();
         if !net.indexed {
-            net.index(n);
+            net.index(&radii);
+            net.slot_geometry();
         }
 
         // 3. (A) eq. (10) per bubble, lagged quadratic term, damping eq. (14).
@@ -791,22 +790,51 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
 mod tests {
     use super::*;
 
+    /// Solve with the lower triangle of `a` only (the upper one is poisoned with NaN) and
+    /// return the residual of the full symmetric system, or None on failure.
+    fn ldlt_residual(a: &[Real], x: &[Real]) -> Option<Real> {
+        let n = x.len();
+        let b: Vec<Real> = (0..n)
+            .map(|r| (0..n).map(|c| a[r * n + c] * x[c]).sum())
+            .collect();
+        let mut lower = a.to_vec();
+        for r in 0..n {
+            for c in r + 1..n {
+                lower[r * n + c] = Real::NAN;
+            }
+        }
+        let mut sol = b.clone();
+        solve_ldlt(&mut lower, &mut sol, n, 1e-13)
+            .then(|| (0..n).map(|k| (sol[k] - x[k]).abs()).fold(0.0, Real::max))
+    }
+
     #[test]
-    fn dense_solve_with_pivoting() {
-        // Needs a row swap: zero in the first pivot position.
-        let mut a = [0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 2.0, 0.0, 1.0];
-        let x = [1.0, -2.0, 3.0];
-        let mut b = [0.0; 3];
-        for r in 0..3 {
-            b[r] = (0..3).map(|c| a[r * 3 + c] * x[c]).sum();
+    fn ldlt_solves_symmetric_positive_definite_systems() {
+        let spd = [4.0, 2.0, -1.0, 2.0, 5.0, 0.5, -1.0, 0.5, 3.0];
+        assert!(ldlt_residual(&spd, &[1.0, -2.0, 3.0]).unwrap() < 1e-14);
+        // The eq. (10) matrix −g(θ_s − θ_t) of six contacts at uneven angles.
+        let angles = [0.1, 1.2, 2.0, 3.0, -2.2, -0.9];
+        let dir = |t: Real| Vec2::new(t.cos(), t.sin());
+        let mut g6 = [0.0; 36];
+        for r in 0..6 {
+            for c in 0..6 {
+                g6[r * 6 + c] = -crate::morse_witten::g(angles[r] - angles[c]);
+                let fast = -g_from_angle(angles[r] - angles[c], dir(angles[r]), dir(angles[c]));
+                assert!((g6[r * 6 + c] - fast).abs() < 1e-14);
+            }
         }
-        assert!(solve_dense(&mut a, &mut b, 3));
-        for k in 0..3 {
-            assert!((b[k] - x[k]).abs() < 1e-14);
-        }
-        let mut singular = [1.0, 2.0, 2.0, 4.0];
-        let mut b = [1.0, 2.0];
-        assert!(!solve_dense(&mut singular, &mut b, 2));
+        let x = [0.3, 0.1, 0.25, 0.0, 0.4, 0.2];
+        assert!(ldlt_residual(&g6, &x).unwrap() < 1e-12);
+    }
+
+    #[test]
+    fn ldlt_rejects_singular_and_indefinite_matrices() {
+        // Singular: two contacts in the same direction give two equal rows.
+        assert_eq!(ldlt_residual(&[1.5, 1.5, 1.5, 1.5], &[1.0, 1.0]), None);
+        // Indefinite: the second pivot is 1 − 4 < 0.
+        assert_eq!(ldlt_residual(&[1.0, 2.0, 2.0, 1.0], &[1.0, 1.0]), None);
+        let mut nan = [Real::NAN];
+        assert!(!solve_ldlt(&mut nan, &mut [1.0], 1, 1e-13));
     }
 
     #[test]
@@ -838,7 +866,7 @@ mod tests {
         assert_eq!(keys, vec![(0, 1), (0, 2), (0, 3), (2, 3), (3, 4)]);
         assert_eq!(net.force, vec![0.5, 0.0, 0.5, 0.5, 0.0]);
         assert_eq!(net.x_ji, vec![0.2, 0.4, 0.2, 0.2, 0.4]);
-        net.index(5);
+        net.index(&[1.0; 5]);
         assert_eq!(net.slots(0).len(), 3);
         assert_eq!(net.slots(3).len(), 3);
         net.remove = vec![false, true, false, false, true];
