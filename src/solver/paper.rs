@@ -83,7 +83,8 @@
 //! # Cost
 //!
 //! Linear in N per iteration: the neighbour list is O(N), each bubble's LDLᵀ solve is
-//! O(deg³/6) on stack arrays (degree ≤ 16; a reused heap buffer above), with the slot
+//! O(deg³/6), four consecutive bubbles side by side in the lanes of one solve on stack
+//! arrays (degree ≤ 16; a reused heap buffer above), with the slot
 //! directions, angles and eq. (10) coefficients gathered once per iteration (the
 //! coefficients once per change of the network), and contacts are kept
 //! sorted by merging (in place, from the back) so that no search or hash is needed. Buffers are
@@ -452,39 +453,95 @@ impl Snapshot {
     }
 }
 
-/// Solve `a x = rhs` in place for a symmetric positive definite `a` (row-major n × n; only
-/// the lower triangle is read, and overwritten by the factors; `rhs` becomes x): LDLᵀ
-/// factorisation without pivoting and without square roots, then L z = rhs, D y = z,
-/// Lᵀ x = y. False if a pivot d_k is not above `tiny` (also when it is NaN) or the solution
-/// is not finite.
-fn solve_ldlt(a: &mut [Real], rhs: &mut [Real], n: usize, tiny: Real) -> bool {
+/// Bubbles whose eq. (10) systems [`solve_ldlt`] solves side by side, one per lane.
+const LANES: usize = 4;
+
+/// One entry of the [`LANES`] systems solved together.
+type Lanes = [Real; LANES];
+
+/// How the system of one lane of [`solve_ldlt`] ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum LaneSolve {
+    Solved,
+    /// A pivot d_k was not above `tiny` (or NaN); the row of the first non-finite entry of
+    /// the right-hand side at that point, if any.
+    Singular(Option<usize>),
+    /// The solution is not finite at this row.
+    NonFinite(usize),
+}
+
+/// Solve [`LANES`] symmetric positive definite systems a x = rhs in place, lane by lane:
+/// entry (r, c) of lane l's n × n matrix is `a[r * n + c][l]` (only the lower triangle is
+/// read, and it is overwritten by the factors), `rhs[r][l]` becomes x_r. LDLᵀ factorisation
+/// without pivoting and without square roots, then L z = rhs, D y = z, Lᵀ x = y.
+/// `degree[l]` ≤ n is the size of lane l's own system: rows and columns from it on must
+/// be those of the identity (right-hand side 0); they then change nothing in its first
+/// `degree[l]` rows (every multiplier they meet is exactly 0), so each lane gets exactly the
+/// numbers of solving its own system alone.
+///
+/// Why lanes: one ~6 × 6 factorisation is a chain of dependent divisions and updates; side
+/// by side, each operation acts on the same entry of independent systems, which the
+/// compiler vectorises and the processor overlaps.
+fn solve_ldlt(
+    a: &mut [Lanes],
+    rhs: &mut [Lanes],
+    n: usize,
+    degree: &[usize; LANES],
+    tiny: Real,
+) -> [LaneSolve; LANES] {
+    let mut out = [LaneSolve::Solved; LANES];
     for k in 0..n {
         let d = a[k * n + k];
-        if d.is_nan() || d <= tiny {
-            return false;
+        for l in 0..LANES {
+            if out[l] == LaneSolve::Solved && (d[l].is_nan() || d[l] <= tiny) {
+                // The lane goes on with meaningless numbers, which are never read.
+                let row = rhs[..degree[l]].iter().position(|v| !v[l].is_finite());
+                out[l] = LaneSolve::Singular(row);
+            }
         }
-        let inv = 1.0 / d;
+        let inv = d.map(|d| 1.0 / d);
         // Eliminate column k below the pivot: the trailing lower triangle loses
         // l_rk a_ck with a_ck still undivided, so the column is scaled to L only afterwards.
         for r in k + 1..n {
-            let l = a[r * n + k] * inv;
+            let ark = a[r * n + k];
+            let lrk: Lanes = std::array::from_fn(|l| ark[l] * inv[l]);
             for c in k + 1..=r {
-                a[r * n + c] -= l * a[c * n + k];
+                let ack = a[c * n + k];
+                let e = &mut a[r * n + c];
+                for l in 0..LANES {
+                    e[l] -= lrk[l] * ack[l];
+                }
             }
-            rhs[r] -= l * rhs[k];
+            let zk = rhs[k];
+            for l in 0..LANES {
+                rhs[r][l] -= lrk[l] * zk[l];
+            }
         }
         for r in k + 1..n {
-            a[r * n + k] *= inv;
+            for l in 0..LANES {
+                a[r * n + k][l] *= inv[l];
+            }
         }
     }
     for k in (0..n).rev() {
-        let mut x = rhs[k] / a[k * n + k];
+        let dk = a[k * n + k];
+        let mut x: Lanes = std::array::from_fn(|l| rhs[k][l] / dk[l]);
         for r in k + 1..n {
-            x -= a[r * n + k] * rhs[r];
+            let lrk = a[r * n + k];
+            for l in 0..LANES {
+                x[l] -= lrk[l] * rhs[r][l];
+            }
         }
         rhs[k] = x;
     }
-    rhs[..n].iter().all(|v| v.is_finite())
+    for l in 0..LANES {
+        if out[l] == LaneSolve::Solved {
+            if let Some(row) = rhs[..degree[l]].iter().position(|v| !v[l].is_finite()) {
+                out[l] = LaneSolve::NonFinite(row);
+            }
+        }
+    }
+    out
 }
 
 /// Why step 3 failed on a bubble.
@@ -493,7 +550,92 @@ enum SolveFailure {
     NonFinite { bubble: usize, partner: usize },
 }
 
-/// Step 3 for every bubble: forces into `net.f_i` / `net.f_j`.
+/// Lane `lane` of the n × n systems of [`solve_ldlt`]: G F = (2π/R)(x + q F⁽ⁿ⁾²) of eq. (10)
+/// of `bubble` (see [`force_step`]; lower triangle of G only), padded to n with the
+/// identity. `bubble` None: the identity alone (an unused lane).
+fn build_system(
+    net: &Network,
+    radii: &[Real],
+    bubble: Option<usize>,
+    lane: usize,
+    n: usize,
+    m: &mut [Lanes],
+    rhs: &mut [Lanes],
+) {
+    let slots = bubble.map_or(0..0, |b| net.slots(b));
+    let deg = slots.len();
+    let dir = &net.slot_dir[slots.clone()];
+    let angle = &net.slot_angle[slots.clone()];
+    for row in 0..deg {
+        for col in 0..row {
+            m[row * n + col][lane] = -g_from_angle(angle[row] - angle[col], dir[row], dir[col]);
+        }
+        m[row * n + row][lane] = G_ABS_MAX; // −g(0) = 3/2
+    }
+    for row in deg..n {
+        for col in 0..row {
+            m[row * n + col][lane] = 0.0;
+        }
+        m[row * n + row][lane] = 1.0;
+        rhs[row][lane] = 0.0;
+    }
+    if let Some(b) = bubble {
+        let to_unit = 2.0 * PI / radii[b];
+        for (row, s) in slots.enumerate() {
+            let c = net.slot_contact[s] as usize;
+            let x = if net.slot_is_i[s] {
+                net.x_ij[c]
+            } else {
+                net.x_ji[c]
+            };
+            let f_old = net.force[c];
+            rhs[row][lane] = (x + net.slot_q[s] * f_old * f_old) * to_unit;
+        }
+    }
+}
+
+/// The damped forces of eq. (14) from lane `lane` of the solution of [`solve_ldlt`] into
+/// `net.f_i` / `net.f_j`, or the failure of `bubble`.
+fn store_forces(
+    net: &mut Network,
+    bubble: usize,
+    solve: LaneSolve,
+    f: &[Lanes],
+    lane: usize,
+    damping: Real,
+) -> Result<(), SolveFailure> {
+    let slots = net.slots(bubble);
+    let non_finite = |row: usize| SolveFailure::NonFinite {
+        bubble,
+        partner: net.slot_partner[slots.start + row] as usize,
+    };
+    match solve {
+        LaneSolve::Solved => {}
+        LaneSolve::Singular(None) => {
+            return Err(SolveFailure::Singular {
+                bubble,
+                degree: slots.len(),
+            })
+        }
+        LaneSolve::Singular(Some(row)) | LaneSolve::NonFinite(row) => return Err(non_finite(row)),
+    }
+    for (row, s) in slots.clone().enumerate() {
+        let c = net.slot_contact[s] as usize;
+        let f = damping * f[row][lane] + (1.0 - damping) * net.force[c];
+        if !f.is_finite() {
+            return Err(non_finite(row));
+        }
+        if net.slot_is_i[s] {
+            net.f_i[c] = f;
+        } else {
+            net.f_j[c] = f;
+        }
+    }
+    Ok(())
+}
+
+/// Step 3 for every bubble: forces into `net.f_i` / `net.f_j`; on failure that of the
+/// first failing bubble in index order.
 ///
 /// Eq. (10) with the lagged quadratic term, M F = x + q F⁽ⁿ⁾², is solved as
 /// G F = (2π/R_i)(x + q F⁽ⁿ⁾²) with G[s,t] = −g(θ_s − θ_t) = −(2π/R_i) M[s,t]. G is symmetric
@@ -502,72 +644,60 @@ enum SolveFailure {
 /// trigonometric polynomial of degree 1. So [`solve_ldlt`] needs no pivoting; a pivot not
 /// above [`SINGULAR_PIVOT`] times the largest entry, G[s,s] = −g(0) = 3/2 (eq. 3), is the
 /// singular case of two contacts in the same direction.
+///
+/// Consecutive bubbles with contacts go [`LANES`] at a time into the lanes of one
+/// [`solve_ldlt`], padded to the largest degree among them: on the stack up to degree
+/// [`STACK_DEGREE`]; a bubble of larger degree alone, in a reused heap buffer.
 fn force_step(
     net: &mut Network,
     radii: &[Real],
     damping: Real,
-    heap_m: &mut Vec<Real>,
-    heap_b: &mut Vec<Real>,
+    heap_m: &mut Vec<Lanes>,
+    heap_b: &mut Vec<Lanes>,
 ) -> Result<(), SolveFailure> {
-    let mut stack_m = [0.0; STACK_DEGREE * STACK_DEGREE];
-    let mut stack_b = [0.0; STACK_DEGREE];
-    for (bubble, &r) in radii.iter().enumerate() {
-        let slots = net.slots(bubble);
-        let deg = slots.len();
-        if deg == 0 {
+    let tiny = SINGULAR_PIVOT * G_ABS_MAX;
+    let mut stack_m = [[0.0; LANES]; STACK_DEGREE * STACK_DEGREE];
+    let mut stack_b = [[0.0; LANES]; STACK_DEGREE];
+    let mut next = 0;
+    while next < radii.len() {
+        // The next LANES bubbles with contacts (fewer at the end, or before a bubble above
+        // STACK_DEGREE, which goes alone).
+        let mut members = [None; LANES];
+        let mut degree = [0; LANES];
+        let mut count = 0;
+        while next < radii.len() && count < LANES {
+            let deg = net.slots(next).len();
+            if deg > STACK_DEGREE && count > 0 {
+                break;
+            }
+            if deg > 0 {
+                members[count] = Some(next);
+                degree[count] = deg;
+                count += 1;
+            }
+            next += 1;
+            if deg > STACK_DEGREE {
+                break;
+            }
+        }
+        let n = degree.iter().copied().max().unwrap_or(0);
+        if n == 0 {
             continue;
         }
-        let (m, rhs) = if deg <= STACK_DEGREE {
-            (&mut stack_m[..deg * deg], &mut stack_b[..deg])
+        let (m, rhs) = if n <= STACK_DEGREE {
+            (&mut stack_m[..n * n], &mut stack_b[..n])
         } else {
-            heap_m.resize(deg * deg, 0.0);
-            heap_b.resize(deg, 0.0);
-            (&mut heap_m[..deg * deg], &mut heap_b[..deg])
+            heap_m.resize(n * n, [0.0; LANES]);
+            heap_b.resize(n, [0.0; LANES]);
+            (&mut heap_m[..n * n], &mut heap_b[..n])
         };
-        let dir = &net.slot_dir[slots.clone()];
-        let angle = &net.slot_angle[slots.clone()];
-        for row in 0..deg {
-            for col in 0..row {
-                m[row * deg + col] = -g_from_angle(angle[row] - angle[col], dir[row], dir[col]);
-            }
-            m[row * deg + row] = G_ABS_MAX; // −g(0) = 3/2
+        for (lane, &bubble) in members.iter().enumerate() {
+            build_system(net, radii, bubble, lane, n, m, rhs);
         }
-        let to_unit = 2.0 * PI / r;
-        for (row, s) in slots.clone().enumerate() {
-            let c = net.slot_contact[s] as usize;
-            let x = if net.slot_is_i[s] {
-                net.x_ij[c]
-            } else {
-                net.x_ji[c]
-            };
-            let f_old = net.force[c];
-            rhs[row] = (x + net.slot_q[s] * f_old * f_old) * to_unit;
-        }
-        if !solve_ldlt(m, rhs, deg, SINGULAR_PIVOT * G_ABS_MAX) {
-            return Err(match rhs[..deg].iter().position(|v| !v.is_finite()) {
-                None => SolveFailure::Singular {
-                    bubble,
-                    degree: deg,
-                },
-                Some(row) => SolveFailure::NonFinite {
-                    bubble,
-                    partner: net.slot_partner[slots.start + row] as usize,
-                },
-            });
-        }
-        for (row, s) in slots.enumerate() {
-            let c = net.slot_contact[s] as usize;
-            let f = damping * rhs[row] + (1.0 - damping) * net.force[c];
-            if !f.is_finite() {
-                return Err(SolveFailure::NonFinite {
-                    bubble,
-                    partner: net.slot_partner[s] as usize,
-                });
-            }
-            if net.slot_is_i[s] {
-                net.f_i[c] = f;
-            } else {
-                net.f_j[c] = f;
+        let solves = solve_ldlt(m, rhs, n, &degree, tiny);
+        for (lane, &bubble) in members.iter().enumerate() {
+            if let Some(bubble) = bubble {
+                store_forces(net, bubble, solves[lane], rhs, lane, damping)?;
             }
         }
     }
@@ -790,51 +920,127 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
 mod tests {
     use super::*;
 
-    /// Solve with the lower triangle of `a` only (the upper one is poisoned with NaN) and
-    /// return the residual of the full symmetric system, or None on failure.
-    fn ldlt_residual(a: &[Real], x: &[Real]) -> Option<Real> {
-        let n = x.len();
-        let b: Vec<Real> = (0..n)
-            .map(|r| (0..n).map(|c| a[r * n + c] * x[c]).sum())
-            .collect();
-        let mut lower = a.to_vec();
+    /// Lane `lane` of an n × n lane system: `a` (row-major, full) padded with the identity;
+    /// the upper triangle is poisoned with NaN (it must not be read).
+    fn put(m: &mut [Lanes], rhs: &mut [Lanes], n: usize, lane: usize, a: &[Real], b: &[Real]) {
+        let deg = b.len();
         for r in 0..n {
-            for c in r + 1..n {
-                lower[r * n + c] = Real::NAN;
+            for c in 0..n {
+                m[r * n + c][lane] = match (r < deg && c < deg, r == c) {
+                    _ if c > r => Real::NAN,
+                    (true, _) => a[r * deg + c],
+                    (false, true) => 1.0,
+                    (false, false) => 0.0,
+                };
             }
+            rhs[r][lane] = if r < deg { b[r] } else { 0.0 };
         }
-        let mut sol = b.clone();
-        solve_ldlt(&mut lower, &mut sol, n, 1e-13)
-            .then(|| (0..n).map(|k| (sol[k] - x[k]).abs()).fold(0.0, Real::max))
     }
 
-    #[test]
-    fn ldlt_solves_symmetric_positive_definite_systems() {
-        let spd = [4.0, 2.0, -1.0, 2.0, 5.0, 0.5, -1.0, 0.5, 3.0];
-        assert!(ldlt_residual(&spd, &[1.0, -2.0, 3.0]).unwrap() < 1e-14);
-        // The eq. (10) matrix −g(θ_s − θ_t) of six contacts at uneven angles.
-        let angles = [0.1, 1.2, 2.0, 3.0, -2.2, -0.9];
+    fn matvec(a: &[Real], x: &[Real]) -> Vec<Real> {
+        let n = x.len();
+        (0..n)
+            .map(|r| (0..n).map(|c| a[r * n + c] * x[c]).sum())
+            .collect()
+    }
+
+    /// The eq. (10) matrix −g(θ_s − θ_t) of contacts at these angles.
+    fn g_matrix(angles: &[Real]) -> Vec<Real> {
         let dir = |t: Real| Vec2::new(t.cos(), t.sin());
-        let mut g6 = [0.0; 36];
-        for r in 0..6 {
-            for c in 0..6 {
-                g6[r * 6 + c] = -crate::morse_witten::g(angles[r] - angles[c]);
+        let n = angles.len();
+        let mut m = vec![0.0; n * n];
+        for r in 0..n {
+            for c in 0..n {
+                m[r * n + c] = -crate::morse_witten::g(angles[r] - angles[c]);
                 let fast = -g_from_angle(angles[r] - angles[c], dir(angles[r]), dir(angles[c]));
-                assert!((g6[r * 6 + c] - fast).abs() < 1e-14);
+                assert!((m[r * n + c] - fast).abs() < 1e-14);
             }
         }
-        let x = [0.3, 0.1, 0.25, 0.0, 0.4, 0.2];
-        assert!(ldlt_residual(&g6, &x).unwrap() < 1e-12);
+        m
     }
 
     #[test]
-    fn ldlt_rejects_singular_and_indefinite_matrices() {
-        // Singular: two contacts in the same direction give two equal rows.
-        assert_eq!(ldlt_residual(&[1.5, 1.5, 1.5, 1.5], &[1.0, 1.0]), None);
+    fn ldlt_lanes_solve_each_system_as_if_alone() {
+        let spd = vec![4.0, 2.0, -1.0, 2.0, 5.0, 0.5, -1.0, 0.5, 3.0];
+        let x3 = [1.0, -2.0, 3.0];
+        let g6 = g_matrix(&[0.1, 1.2, 2.0, 3.0, -2.2, -0.9]);
+        let x6 = [0.3, 0.1, 0.25, 0.0, 0.4, 0.2];
+        // Two contacts in the same direction: two equal rows.
+        let singular = vec![1.5, 1.5, 1.5, 1.5];
         // Indefinite: the second pivot is 1 − 4 < 0.
-        assert_eq!(ldlt_residual(&[1.0, 2.0, 2.0, 1.0], &[1.0, 1.0]), None);
-        let mut nan = [Real::NAN];
-        assert!(!solve_ldlt(&mut nan, &mut [1.0], 1, 1e-13));
+        let indefinite = vec![1.0, 2.0, 2.0, 1.0];
+        let systems: [(&[Real], Vec<Real>); LANES] = [
+            (&spd, matvec(&spd, &x3)),
+            (&g6, matvec(&g6, &x6)),
+            (&singular, vec![1.0, 1.0]),
+            (&indefinite, vec![1.0, 1.0]),
+        ];
+        let n = 6;
+        let (mut m, mut rhs) = (vec![[0.0; LANES]; n * n], vec![[0.0; LANES]; n]);
+        for (lane, (a, b)) in systems.iter().enumerate() {
+            put(&mut m, &mut rhs, n, lane, a, b);
+        }
+        let out = solve_ldlt(&mut m, &mut rhs, n, &[3, 6, 2, 2], 1e-13);
+        let expect = [
+            LaneSolve::Solved,
+            LaneSolve::Solved,
+            LaneSolve::Singular(None),
+            LaneSolve::Singular(None),
+        ];
+        assert_eq!(out, expect);
+        for (lane, x) in [(0, &x3[..]), (1, &x6[..])] {
+            for (k, xk) in x.iter().enumerate() {
+                assert!((rhs[k][lane] - xk).abs() < 1e-12, "lane {lane} row {k}");
+            }
+            // Bit for bit the solution of the system alone, at its own size.
+            let (a, b) = &systems[lane];
+            let deg = b.len();
+            let (mut m1, mut rhs1) = (vec![[0.0; LANES]; deg * deg], vec![[0.0; LANES]; deg]);
+            put(&mut m1, &mut rhs1, deg, 0, a, b);
+            for other in 1..LANES {
+                put(&mut m1, &mut rhs1, deg, other, &[], &[]);
+            }
+            let alone = solve_ldlt(&mut m1, &mut rhs1, deg, &[deg, 0, 0, 0], 1e-13);
+            assert_eq!(alone[0], LaneSolve::Solved);
+            for k in 0..deg {
+                assert_eq!(rhs[k][lane].to_bits(), rhs1[k][0].to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn ldlt_reports_non_finite_input() {
+        let (mut m, mut rhs) = (vec![[0.0; LANES]; 4], vec![[0.0; LANES]; 2]);
+        put(
+            &mut m,
+            &mut rhs,
+            2,
+            0,
+            &[1.5, 0.2, 0.2, 1.5],
+            &[1.0, Real::NAN],
+        );
+        put(
+            &mut m,
+            &mut rhs,
+            2,
+            1,
+            &[Real::NAN, 0.0, 0.0, 1.5],
+            &[1.0, 1.0],
+        );
+        put(
+            &mut m,
+            &mut rhs,
+            2,
+            2,
+            &[0.0, 0.0, 0.0, 1.5],
+            &[1.0, Real::INFINITY],
+        );
+        put(&mut m, &mut rhs, 2, 3, &[], &[]);
+        let out = solve_ldlt(&mut m, &mut rhs, 2, &[2, 2, 2, 0], 1e-13);
+        assert_eq!(out[0], LaneSolve::NonFinite(0)); // the NaN reaches x_0 in Lᵀ x = y
+        assert_eq!(out[1], LaneSolve::Singular(None));
+        assert_eq!(out[2], LaneSolve::Singular(Some(1)));
+        assert_eq!(out[3], LaneSolve::Solved);
     }
 
     #[test]
