@@ -83,8 +83,8 @@
 //! # Cost
 //!
 //! Linear in N per iteration: the neighbour list is O(N), each bubble's LDLᵀ solve is
-//! O(deg³/6), four consecutive bubbles side by side in the lanes of one solve on stack
-//! arrays (degree ≤ 16; a reused heap buffer above), with the slot
+//! O(deg³/6), four consecutive bubbles side by side in the lanes of one solve (matrices
+//! and g-entries computed for the four at once, in reused buffers), with the slot
 //! directions, angles and eq. (10) coefficients gathered once per iteration (the
 //! coefficients once per change of the network), and contacts are kept
 //! sorted by merging (in place, from the back) so that no search or hash is needed. Buffers are
@@ -98,9 +98,6 @@ use crate::math::{IVec2, Real, Vec2};
 use crate::morse_witten::{g_from_angle, overlap_eq17, quadratic_coefficient, G_ABS_MAX};
 use crate::space::PeriodicBox;
 use std::f64::consts::PI;
-
-/// Largest bubble degree solved on the stack.
-const STACK_DEGREE: usize = 16;
 
 /// A pivot below this fraction of the largest matrix entry counts as singular.
 const SINGULAR_PIVOT: Real = 1e-13;
@@ -550,46 +547,73 @@ enum SolveFailure {
     NonFinite { bubble: usize, partner: usize },
 }
 
-/// Lane `lane` of the n × n systems of [`solve_ldlt`]: G F = (2π/R)(x + q F⁽ⁿ⁾²) of eq. (10)
-/// of `bubble` (see [`force_step`]; lower triangle of G only), padded to n with the
-/// identity. `bubble` None: the identity alone (an unused lane).
-fn build_system(
-    net: &Network,
-    radii: &[Real],
-    bubble: Option<usize>,
-    lane: usize,
-    n: usize,
-    m: &mut [Lanes],
-    rhs: &mut [Lanes],
-) {
-    let slots = bubble.map_or(0..0, |b| net.slots(b));
-    let deg = slots.len();
-    let dir = &net.slot_dir[slots.clone()];
-    let angle = &net.slot_angle[slots.clone()];
-    for row in 0..deg {
-        for col in 0..row {
-            m[row * n + col][lane] = -g_from_angle(angle[row] - angle[col], dir[row], dir[col]);
+/// The [`LANES`] systems of one [`solve_ldlt`] and their inputs, lane-major, reused.
+#[derive(Debug, Default)]
+struct Systems {
+    m: Vec<Lanes>,
+    rhs: Vec<Lanes>,
+    /// Slot angles and direction components, by row.
+    angle: Vec<Lanes>,
+    dir_x: Vec<Lanes>,
+    dir_y: Vec<Lanes>,
+}
+
+impl Systems {
+    /// Lane l: G F = (2π/R)(x + q F⁽ⁿ⁾²) of eq. (10) of `members[l]` (see [`force_step`];
+    /// lower triangle of G only), padded to n × n with the identity; an empty lane is the
+    /// identity alone.
+    fn build(&mut self, net: &Network, radii: &[Real], members: &[Option<usize>; LANES], n: usize) {
+        for v in [
+            &mut self.rhs,
+            &mut self.angle,
+            &mut self.dir_x,
+            &mut self.dir_y,
+        ] {
+            v.resize(n, [0.0; LANES]);
         }
-        m[row * n + row][lane] = G_ABS_MAX; // −g(0) = 3/2
-    }
-    for row in deg..n {
-        for col in 0..row {
-            m[row * n + col][lane] = 0.0;
+        self.m.resize(n * n, [0.0; LANES]);
+        let mut degree = [0; LANES];
+        for (lane, &bubble) in members.iter().enumerate() {
+            let slots = bubble.map_or(0..0, |b| net.slots(b));
+            degree[lane] = slots.len();
+            let to_unit = bubble.map_or(0.0, |b| 2.0 * PI / radii[b]);
+            for (row, s) in slots.enumerate() {
+                self.angle[row][lane] = net.slot_angle[s];
+                self.dir_x[row][lane] = net.slot_dir[s].x;
+                self.dir_y[row][lane] = net.slot_dir[s].y;
+                let c = net.slot_contact[s] as usize;
+                let x = if net.slot_is_i[s] {
+                    net.x_ij[c]
+                } else {
+                    net.x_ji[c]
+                };
+                let f_old = net.force[c];
+                self.rhs[row][lane] = (x + net.slot_q[s] * f_old * f_old) * to_unit;
+            }
+            for row in degree[lane]..n {
+                self.rhs[row][lane] = 0.0;
+            }
         }
-        m[row * n + row][lane] = 1.0;
-        rhs[row][lane] = 0.0;
-    }
-    if let Some(b) = bubble {
-        let to_unit = 2.0 * PI / radii[b];
-        for (row, s) in slots.enumerate() {
-            let c = net.slot_contact[s] as usize;
-            let x = if net.slot_is_i[s] {
-                net.x_ij[c]
-            } else {
-                net.x_ji[c]
-            };
-            let f_old = net.force[c];
-            rhs[row][lane] = (x + net.slot_q[s] * f_old * f_old) * to_unit;
+        // Every lane at once (padding rows get numbers that are overwritten below).
+        for row in 0..n {
+            let (ar, xr, yr) = (self.angle[row], self.dir_x[row], self.dir_y[row]);
+            for col in 0..row {
+                let (ac, xc, yc) = (self.angle[col], self.dir_x[col], self.dir_y[col]);
+                let e = &mut self.m[row * n + col];
+                for l in 0..LANES {
+                    let (u, v) = (Vec2::new(xr[l], yr[l]), Vec2::new(xc[l], yc[l]));
+                    e[l] = -g_from_angle(ar[l] - ac[l], u, v);
+                }
+            }
+            self.m[row * n + row] = [G_ABS_MAX; LANES]; // −g(0) = 3/2
+        }
+        for (lane, &deg) in degree.iter().enumerate() {
+            for row in deg..n {
+                for col in 0..row {
+                    self.m[row * n + col][lane] = 0.0;
+                }
+                self.m[row * n + row][lane] = 1.0;
+            }
         }
     }
 }
@@ -646,58 +670,38 @@ fn store_forces(
 /// singular case of two contacts in the same direction.
 ///
 /// Consecutive bubbles with contacts go [`LANES`] at a time into the lanes of one
-/// [`solve_ldlt`], padded to the largest degree among them: on the stack up to degree
-/// [`STACK_DEGREE`]; a bubble of larger degree alone, in a reused heap buffer.
+/// [`solve_ldlt`], padded to the largest degree among them.
 fn force_step(
     net: &mut Network,
     radii: &[Real],
     damping: Real,
-    heap_m: &mut Vec<Lanes>,
-    heap_b: &mut Vec<Lanes>,
+    sys: &mut Systems,
 ) -> Result<(), SolveFailure> {
     let tiny = SINGULAR_PIVOT * G_ABS_MAX;
-    let mut stack_m = [[0.0; LANES]; STACK_DEGREE * STACK_DEGREE];
-    let mut stack_b = [[0.0; LANES]; STACK_DEGREE];
     let mut next = 0;
     while next < radii.len() {
-        // The next LANES bubbles with contacts (fewer at the end, or before a bubble above
-        // STACK_DEGREE, which goes alone).
+        // The next LANES bubbles with contacts (fewer at the end).
         let mut members = [None; LANES];
         let mut degree = [0; LANES];
         let mut count = 0;
         while next < radii.len() && count < LANES {
             let deg = net.slots(next).len();
-            if deg > STACK_DEGREE && count > 0 {
-                break;
-            }
             if deg > 0 {
                 members[count] = Some(next);
                 degree[count] = deg;
                 count += 1;
             }
             next += 1;
-            if deg > STACK_DEGREE {
-                break;
-            }
         }
         let n = degree.iter().copied().max().unwrap_or(0);
         if n == 0 {
             continue;
         }
-        let (m, rhs) = if n <= STACK_DEGREE {
-            (&mut stack_m[..n * n], &mut stack_b[..n])
-        } else {
-            heap_m.resize(n * n, [0.0; LANES]);
-            heap_b.resize(n, [0.0; LANES]);
-            (&mut heap_m[..n * n], &mut heap_b[..n])
-        };
-        for (lane, &bubble) in members.iter().enumerate() {
-            build_system(net, radii, bubble, lane, n, m, rhs);
-        }
-        let solves = solve_ldlt(m, rhs, n, &degree, tiny);
+        sys.build(net, radii, &members, n);
+        let solves = solve_ldlt(&mut sys.m, &mut sys.rhs, n, &degree, tiny);
         for (lane, &bubble) in members.iter().enumerate() {
             if let Some(bubble) = bubble {
-                store_forces(net, bubble, solves[lane], rhs, lane, damping)?;
+                store_forces(net, bubble, solves[lane], &sys.rhs, lane, damping)?;
             }
         }
     }
@@ -725,7 +729,7 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
     let mut net_force = vec![Vec2::ZERO; n];
     let mut force_sum = vec![0.0; n];
     let mut new_contacts: Vec<NewContact> = Vec::new();
-    let (mut heap_m, mut heap_b) = (Vec::new(), Vec::new());
+    let mut systems = Systems::default();
     let mut best = Snapshot::default();
     let mut best_net_force = Real::INFINITY;
     let mut failed = false;
@@ -816,7 +820,7 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         }
 
         // 3. (A) eq. (10) per bubble, lagged quadratic term, damping eq. (14).
-        if let Err(failure) = force_step(&mut net, &radii, damping, &mut heap_m, &mut heap_b) {
+        if let Err(failure) = force_step(&mut net, &radii, damping, &mut systems) {
             outcome.stop = StopReason::NonFinite {
                 what: match failure {
                     SolveFailure::Singular { bubble, degree } => format!(
