@@ -155,10 +155,12 @@ struct Network {
     slot_is_i: Vec<bool>,
     /// The bubble at the other end.
     slot_partner: Vec<u32>,
+    /// The slots of each contact's i and j ends.
+    contact_slots: Vec<[u32; 2]>,
     /// q of the quadratic term of eq. (10) on the slot's bubble ([`quadratic_coefficient`]).
     slot_q: Vec<Real>,
     /// Unit direction from the slot's bubble towards its partner (from `normal`, see
-    /// [`Self::slot_geometry`]).
+    /// [`Self::set_slot_geometry`]).
     slot_dir: Vec<Vec2>,
     /// Its direction angle in (−π, π].
     slot_angle: Vec<Real>,
@@ -250,8 +252,10 @@ impl Network {
         (self.i[c], self.j[c], self.shift[c].x, self.shift[c].y)
     }
 
-    /// Normals and distances at `pos`; the contact whose centres coincide on failure.
+    /// Normals, angles and distances at `pos`, contact and slot geometry (indexed network);
+    /// the contact whose centres coincide on failure.
     fn refresh_geometry(&mut self, bx: &PeriodicBox, pos: &[Vec2]) -> Result<(), usize> {
+        debug_assert!(self.indexed);
         for c in 0..self.len() {
             let d = bx.displacement(
                 pos[self.i[c] as usize],
@@ -265,13 +269,26 @@ impl Network {
             self.distance[c] = len;
             self.normal[c] = d / len;
             self.angle[c] = d.y.atan2(d.x);
+            self.set_slot_geometry(c);
         }
         Ok(())
     }
 
+    /// Contact c's normal and angle to its two slots, reversed (angle ± π, kept in
+    /// (−π, π]) at the j end.
+    #[inline]
+    fn set_slot_geometry(&mut self, c: usize) {
+        let (u, a) = (self.normal[c], self.angle[c]);
+        let [si, sj] = self.contact_slots[c].map(|s| s as usize);
+        self.slot_dir[si] = u;
+        self.slot_angle[si] = a;
+        self.slot_dir[sj] = -u;
+        self.slot_angle[sj] = if a > 0.0 { a - PI } else { a + PI };
+    }
+
     /// Rebuild the per-bubble view (counting sort; slots in contact order), with the
     /// partner and the eq. (10) coefficient q of every slot. Slot geometry is left to
-    /// [`Self::slot_geometry`].
+    /// [`Self::refresh_geometry`] (or [`Self::set_slot_geometry`]).
     fn index(&mut self, radii: &[Real]) {
         let n = radii.len();
         self.offsets.clear();
@@ -290,13 +307,15 @@ impl Network {
         self.slot_q.resize(total, 0.0);
         self.slot_dir.resize(total, Vec2::ZERO);
         self.slot_angle.resize(total, 0.0);
+        self.contact_slots.resize(self.len(), [0; 2]);
         self.fill.clear();
         self.fill.extend_from_slice(&self.offsets[..n]);
         for c in 0..self.len() {
             let (i, j) = (self.i[c], self.j[c]);
-            for (b, partner, is_i) in [(i, j, true), (j, i, false)] {
+            for (end, (b, partner, is_i)) in [(i, j, true), (j, i, false)].into_iter().enumerate() {
                 let s = self.fill[b as usize] as usize;
                 self.fill[b as usize] += 1;
+                self.contact_slots[c][end] = s as u32;
                 self.slot_contact[s] = c as u32;
                 self.slot_is_i[s] = is_i;
                 self.slot_partner[s] = partner;
@@ -304,20 +323,6 @@ impl Network {
             }
         }
         self.indexed = true;
-    }
-
-    /// Copy every contact's normal and angle to its two slots, reversed (angle ± π, kept
-    /// in (−π, π]) at the j end. After [`Self::refresh_geometry`] or [`Self::index`].
-    fn slot_geometry(&mut self) {
-        for s in 0..self.slot_contact.len() {
-            let c = self.slot_contact[s] as usize;
-            let (u, a) = (self.normal[c], self.angle[c]);
-            (self.slot_dir[s], self.slot_angle[s]) = match (self.slot_is_i[s], a > 0.0) {
-                (true, _) => (u, a),
-                (false, true) => (-u, a - PI),
-                (false, false) => (-u, a + PI),
-            };
-        }
     }
 
     fn slots(&self, b: usize) -> std::ops::Range<usize> {
@@ -727,7 +732,12 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
     let mut list = NeighbourList::new(params.skin);
     let mut bulge = vec![0.0; n];
     let mut net_force = vec![Vec2::ZERO; n];
+    // Σ_k |F_ik| per bubble: of the starting forces, then of step 6.
     let mut force_sum = vec![0.0; n];
+    for c in 0..net.len() {
+        force_sum[net.i[c] as usize] += net.force[c].abs();
+        force_sum[net.j[c] as usize] += net.force[c].abs();
+    }
     let mut new_contacts: Vec<NewContact> = Vec::new();
     let mut systems = Systems::default();
     let mut best = Snapshot::default();
@@ -738,6 +748,9 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         outcome.iterations += 1;
 
         // 1. (B) eq. (15).
+        if !net.indexed {
+            net.index(&radii);
+        }
         if let Err(c) = net.refresh_geometry(&bx, &pos) {
             outcome.stop = StopReason::NonFinite {
                 what: format!(
@@ -755,19 +768,10 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
             net.x_ji[c] += ri / (ri + rj) * delta;
         }
 
-        // 2. New contacts from eq. (17).
-        if !net.indexed {
-            net.index(&radii);
-        }
-        net.slot_geometry();
-        bulge.fill(0.0);
-        for c in 0..net.len() {
-            let f = net.force[c].abs();
-            bulge[net.i[c] as usize] += f;
-            bulge[net.j[c] as usize] += f;
-        }
-        for (b, r) in bulge.iter_mut().zip(&radii) {
-            *b *= r * G_ABS_MAX / (2.0 * PI);
+        // 2. New contacts from eq. (17). Σ_k |F_ik| is that of step 6 of the previous
+        // iteration (the forces have not changed since).
+        for ((b, sum), r) in bulge.iter_mut().zip(&force_sum).zip(&radii) {
+            *b = sum * (r * G_ABS_MAX / (2.0 * PI));
         }
         let margin = 2.0 * bulge.iter().copied().fold(0.0, Real::max);
         if !margin.is_finite() {
@@ -816,7 +820,9 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         outcome.contact_changes += new_contacts.len();
         if !net.indexed {
             net.index(&radii);
-            net.slot_geometry();
+            for c in 0..net.len() {
+                net.set_slot_geometry(c);
+            }
         }
 
         // 3. (A) eq. (10) per bubble, lagged quadratic term, damping eq. (14).
@@ -857,18 +863,13 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         }
         outcome.contact_changes += net.compact();
 
-        // 5. (C) eq. (12).
+        // 5. (C) eq. (12), and the sums of step 6 (eq. 13) in the same pass.
         let mut residual: Real = 0.0;
-        for c in 0..net.len() {
-            residual = residual.max((net.f_i[c] - net.f_j[c]).abs());
-            net.force[c] = 0.5 * (net.f_i[c] + net.f_j[c]);
-        }
-        outcome.action_reaction_residual = residual;
-
-        // 6. Check: largest net force, eq. (13).
         net_force.fill(Vec2::ZERO);
         force_sum.fill(0.0);
         for c in 0..net.len() {
+            residual = residual.max((net.f_i[c] - net.f_j[c]).abs());
+            net.force[c] = 0.5 * (net.f_i[c] + net.f_j[c]);
             let (i, j) = (net.i[c] as usize, net.j[c] as usize);
             let f = net.force[c] * net.normal[c];
             net_force[i] -= f;
@@ -876,6 +877,9 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
             force_sum[i] += net.force[c].abs();
             force_sum[j] += net.force[c].abs();
         }
+        outcome.action_reaction_residual = residual;
+
+        // 6. Check: largest net force, eq. (13).
         let fmax = net_force.iter().map(|f| f.length()).fold(0.0, Real::max);
         if !fmax.is_finite() {
             outcome.stop = StopReason::NonFinite {
