@@ -84,9 +84,9 @@
 //!
 //! Linear in N per iteration: the neighbour list is O(N), each bubble's LDLᵀ solve is
 //! O(deg³/6), four consecutive bubbles side by side in the lanes of one solve (matrices
-//! and g-entries computed for the four at once, in reused buffers), with the slot
-//! directions, angles and eq. (10) coefficients gathered once per iteration (the
-//! coefficients once per change of the network), and contacts are kept
+//! and g-entries computed for the four at once, in reused buffers), with each slot's
+//! direction and angle written along with the contact geometry and its eq. (10)
+//! coefficient q once per change of the network, and contacts are kept
 //! sorted by merging (in place, from the back) so that no search or hash is needed. Buffers are
 //! reused across iterations; the loop allocates only when a buffer grows.
 
@@ -99,7 +99,8 @@ use crate::morse_witten::{g_from_angle, overlap_eq17, quadratic_coefficient, G_A
 use crate::space::PeriodicBox;
 use std::f64::consts::PI;
 
-/// A pivot below this fraction of the largest matrix entry counts as singular.
+/// A pivot of the LDLᵀ factorisation not above this fraction of the largest matrix entry
+/// counts as singular.
 const SINGULAR_PIVOT: Real = 1e-13;
 
 /// Largest Σ_k |F_ik| (γ) on a bubble before the solve is declared diverged: the bulge bound
