@@ -21,7 +21,7 @@
 //!    cannot overlap.
 //! 3. **(A) force–deformation, eq. (10), with damping eq. (14).** For each bubble i in turn,
 //!    with the quadratic term lagged at the previous forces F⁽ⁿ⁾:
-//!    Σ_t M[s,t] F_t = x_is + q_is (F_is⁽ⁿ⁾)², M[s,t] = −(R_i/2π) g(θ_s − θ_t), q_is from
+//!    Σ_t M\[s,t\] F_t = x_is + q_is (F_is⁽ⁿ⁾)², M\[s,t\] = −(R_i/2π) g(θ_s − θ_t), q_is from
 //!    [`quadratic_coefficient`]; then F_is = a F_t + (1 − a) F_is⁽ⁿ⁾. Each bubble yields its own
 //!    value of every one of its contact forces: F_ij from i's solve and F_ji from j's solve are
 //!    kept apart (per-contact, per-side scratch) until step 5. M is −(R_i/2π) times a
@@ -668,11 +668,11 @@ fn store_forces(
 /// first failing bubble in index order.
 ///
 /// Eq. (10) with the lagged quadratic term, M F = x + q F⁽ⁿ⁾², is solved as
-/// G F = (2π/R_i)(x + q F⁽ⁿ⁾²) with G[s,t] = −g(θ_s − θ_t) = −(2π/R_i) M[s,t]. G is symmetric
+/// G F = (2π/R_i)(x + q F⁽ⁿ⁾²) with G\[s,t\] = −g(θ_s − θ_t) = −(2π/R_i) M\[s,t\]. G is symmetric
 /// positive definite for distinct contact angles: −g(θ) = Σ_{n≥2} 2 cos(nθ)/(n² − 1) has
 /// positive Fourier coefficients only, and a finite sum of point masses is never a
 /// trigonometric polynomial of degree 1. So [`solve_ldlt`] needs no pivoting; a pivot not
-/// above [`SINGULAR_PIVOT`] times the largest entry, G[s,s] = −g(0) = 3/2 (eq. 3), is the
+/// above [`SINGULAR_PIVOT`] times the largest entry, G\[s,s\] = −g(0) = 3/2 (eq. 3), is the
 /// singular case of two contacts in the same direction.
 ///
 /// Consecutive bubbles with contacts go [`LANES`] at a time into the lanes of one
