@@ -21,10 +21,12 @@
 //!    cannot overlap.
 //! 3. **(A) force–deformation, eq. (10), with damping eq. (14).** For each bubble i in turn,
 //!    with the quadratic term lagged at the previous forces F⁽ⁿ⁾:
-//!    Σ_t M[s,t] F_t = x_is + q_is (F_is⁽ⁿ⁾)², M[s,t] = −(R_i/2π) g(θ_s − θ_t), q_is from
+//!    Σ_t M\[s,t\] F_t = x_is + q_is (F_is⁽ⁿ⁾)², M\[s,t\] = −(R_i/2π) g(θ_s − θ_t), q_is from
 //!    [`quadratic_coefficient`]; then F_is = a F_t + (1 − a) F_is⁽ⁿ⁾. Each bubble yields its own
 //!    value of every one of its contact forces: F_ij from i's solve and F_ji from j's solve are
-//!    kept apart (per-contact, per-side scratch) until step 5.
+//!    kept apart (per-contact, per-side scratch) until step 5. M is −(R_i/2π) times a
+//!    symmetric positive definite matrix, so each system is solved by LDLᵀ without pivoting
+//!    (see `force_step`).
 //! 4. **Negative forces (section 4.2).** Each bubble nominates the contact with the most
 //!    negative of *its own* forces from step 3, if any is negative; every nominated contact is
 //!    removed. When both ends nominate the same contact it is removed once and counts as one
@@ -53,8 +55,9 @@
 //! - **Contact changes** count every creation (step 2) and every removal (step 4).
 //! - **Cap.** The iteration that reaches `params.max_iterations` completes (step 7
 //!   included) and the solve stops with [`StopReason::IterationCap`].
-//! - **Non-finite values.** A per-bubble matrix with a pivot below 1e-13 of its largest entry
-//!   (two contacts in the same direction), a non-finite force, or two coinciding centres stop
+//! - **Non-finite values.** A per-bubble matrix whose LDLᵀ factorisation meets a pivot not
+//!   above 1e-13 of its largest entry (two contacts in the same direction; rounding can make
+//!   such a pivot zero or negative), a non-finite force, or two coinciding centres stop
 //!   the solve with [`StopReason::NonFinite`] naming the bubble(s). Non-finite values never
 //!   enter the state: forces from step 3 live in scratch until checked.
 //! - **Divergence** ([`StopReason::Diverged`]): Σ_k |F_ik| on some bubble exceeds
@@ -79,8 +82,11 @@
 //!
 //! # Cost
 //!
-//! Linear in N per iteration: the neighbour list is O(N), each bubble's dense solve is
-//! O(deg³) on stack arrays (degree ≤ 16; a reused heap buffer above), and contacts are kept
+//! Linear in N per iteration: the neighbour list is O(N), each bubble's LDLᵀ solve is
+//! O(deg³/6), four consecutive bubbles side by side in the lanes of one solve (matrices
+//! and g-entries computed for the four at once, in reused buffers), with each slot's
+//! direction and angle written along with the contact geometry and its eq. (10)
+//! coefficient q once per change of the network, and contacts are kept
 //! sorted by merging (in place, from the back) so that no search or hash is needed. Buffers are
 //! reused across iterations; the loop allocates only when a buffer grows.
 
@@ -93,10 +99,8 @@ use crate::morse_witten::{g_from_angle, overlap_eq17, quadratic_coefficient, G_A
 use crate::space::PeriodicBox;
 use std::f64::consts::PI;
 
-/// Largest bubble degree solved on the stack.
-const STACK_DEGREE: usize = 16;
-
-/// A pivot below this fraction of the largest matrix entry counts as singular.
+/// A pivot of the LDLᵀ factorisation not above this fraction of the largest matrix entry
+/// counts as singular.
 const SINGULAR_PIVOT: Real = 1e-13;
 
 /// Largest Σ_k |F_ik| (γ) on a bubble before the solve is declared diverged: the bulge bound
@@ -150,6 +154,17 @@ struct Network {
     slot_contact: Vec<u32>,
     /// True if the slot is the i end of its contact.
     slot_is_i: Vec<bool>,
+    /// The bubble at the other end.
+    slot_partner: Vec<u32>,
+    /// The slots of each contact's i and j ends.
+    contact_slots: Vec<[u32; 2]>,
+    /// q of the quadratic term of eq. (10) on the slot's bubble ([`quadratic_coefficient`]).
+    slot_q: Vec<Real>,
+    /// Unit direction from the slot's bubble towards its partner (from `normal`, see
+    /// [`Self::set_slot_geometry`]).
+    slot_dir: Vec<Vec2>,
+    /// Its direction angle in (−π, π].
+    slot_angle: Vec<Real>,
     fill: Vec<u32>,
     indexed: bool,
 }
@@ -238,8 +253,10 @@ impl Network {
         (self.i[c], self.j[c], self.shift[c].x, self.shift[c].y)
     }
 
-    /// Normals and distances at `pos`; the contact whose centres coincide on failure.
+    /// Normals, angles and distances at `pos`, contact and slot geometry (indexed network);
+    /// the contact whose centres coincide on failure.
     fn refresh_geometry(&mut self, bx: &PeriodicBox, pos: &[Vec2]) -> Result<(), usize> {
+        debug_assert!(self.indexed);
         for c in 0..self.len() {
             let d = bx.displacement(
                 pos[self.i[c] as usize],
@@ -253,12 +270,28 @@ impl Network {
             self.distance[c] = len;
             self.normal[c] = d / len;
             self.angle[c] = d.y.atan2(d.x);
+            self.set_slot_geometry(c);
         }
         Ok(())
     }
 
-    /// Rebuild the per-bubble view (counting sort; slots in contact order).
-    fn index(&mut self, n: usize) {
+    /// Contact c's normal and angle to its two slots, reversed (angle ± π, kept in
+    /// (−π, π]) at the j end.
+    #[inline]
+    fn set_slot_geometry(&mut self, c: usize) {
+        let (u, a) = (self.normal[c], self.angle[c]);
+        let [si, sj] = self.contact_slots[c].map(|s| s as usize);
+        self.slot_dir[si] = u;
+        self.slot_angle[si] = a;
+        self.slot_dir[sj] = -u;
+        self.slot_angle[sj] = if a > 0.0 { a - PI } else { a + PI };
+    }
+
+    /// Rebuild the per-bubble view (counting sort; slots in contact order), with the
+    /// partner and the eq. (10) coefficient q of every slot. Slot geometry is left to
+    /// [`Self::refresh_geometry`] (or [`Self::set_slot_geometry`]).
+    fn index(&mut self, radii: &[Real]) {
+        let n = radii.len();
         self.offsets.clear();
         self.offsets.resize(n + 1, 0);
         for c in 0..self.len() {
@@ -269,18 +302,25 @@ impl Network {
             self.offsets[b + 1] += self.offsets[b];
         }
         let total = 2 * self.len();
-        self.slot_contact.clear();
         self.slot_contact.resize(total, 0);
-        self.slot_is_i.clear();
         self.slot_is_i.resize(total, false);
+        self.slot_partner.resize(total, 0);
+        self.slot_q.resize(total, 0.0);
+        self.slot_dir.resize(total, Vec2::ZERO);
+        self.slot_angle.resize(total, 0.0);
+        self.contact_slots.resize(self.len(), [0; 2]);
         self.fill.clear();
         self.fill.extend_from_slice(&self.offsets[..n]);
         for c in 0..self.len() {
-            for (b, is_i) in [(self.i[c], true), (self.j[c], false)] {
+            let (i, j) = (self.i[c], self.j[c]);
+            for (end, (b, partner, is_i)) in [(i, j, true), (j, i, false)].into_iter().enumerate() {
                 let s = self.fill[b as usize] as usize;
                 self.fill[b as usize] += 1;
+                self.contact_slots[c][end] = s as u32;
                 self.slot_contact[s] = c as u32;
                 self.slot_is_i[s] = is_i;
+                self.slot_partner[s] = partner;
+                self.slot_q[s] = quadratic_coefficient(radii[b as usize], radii[partner as usize]);
             }
         }
         self.indexed = true;
@@ -290,42 +330,13 @@ impl Network {
         self.offsets[b] as usize..self.offsets[b + 1] as usize
     }
 
-    /// Unit direction from the slot's bubble towards its partner.
-    fn slot_direction(&self, s: usize) -> Vec2 {
-        let c = self.slot_contact[s] as usize;
-        if self.slot_is_i[s] {
-            self.normal[c]
-        } else {
-            -self.normal[c]
-        }
-    }
-
-    /// Direction angle of [`Self::slot_direction`], in (−π, π].
-    fn slot_angle(&self, s: usize) -> Real {
-        let a = self.angle[self.slot_contact[s] as usize];
-        match (self.slot_is_i[s], a > 0.0) {
-            (true, _) => a,
-            (false, true) => a - PI,
-            (false, false) => a + PI,
-        }
-    }
-
-    fn slot_partner(&self, s: usize) -> usize {
-        let c = self.slot_contact[s] as usize;
-        if self.slot_is_i[s] {
-            self.j[c] as usize
-        } else {
-            self.i[c] as usize
-        }
-    }
-
     /// ρ_b(u) of eqs. (1)–(2) with the current forces.
     fn rho(&self, b: usize, radius: Real, u: Vec2) -> Real {
         let theta = u.y.atan2(u.x);
         let sum: Real = self
             .slots(b)
             .map(|s| {
-                let g = g_from_angle(theta - self.slot_angle(s), u, self.slot_direction(s));
+                let g = g_from_angle(theta - self.slot_angle[s], u, self.slot_dir[s]);
                 self.force[self.slot_contact[s] as usize] * g
             })
             .sum();
@@ -445,54 +456,95 @@ impl Snapshot {
     }
 }
 
-/// Solve `a x = rhs` in place (`a` row-major n × n, overwritten; `rhs` becomes x) by Gaussian
-/// elimination with partial pivoting. False if a pivot falls below [`SINGULAR_PIVOT`] times
-/// the largest entry or the solution is not finite.
-#[allow(clippy::needless_range_loop)]
-fn solve_dense(a: &mut [Real], rhs: &mut [Real], n: usize) -> bool {
-    let scale = a[..n * n].iter().fold(0.0, |m: Real, v| m.max(v.abs()));
-    if !(scale > 0.0 && scale.is_finite()) {
-        return false;
-    }
-    let tiny = SINGULAR_PIVOT * scale;
+/// Bubbles whose eq. (10) systems [`solve_ldlt`] solves side by side, one per lane.
+const LANES: usize = 4;
+
+/// One entry of the [`LANES`] systems solved together.
+type Lanes = [Real; LANES];
+
+/// How the system of one lane of [`solve_ldlt`] ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum LaneSolve {
+    Solved,
+    /// A pivot d_k was not above `tiny` (or NaN); the row of the first non-finite entry of
+    /// the right-hand side at that point, if any.
+    Singular(Option<usize>),
+    /// The solution is not finite at this row.
+    NonFinite(usize),
+}
+
+/// Solve [`LANES`] symmetric positive definite systems a x = rhs in place, lane by lane:
+/// entry (r, c) of lane l's n × n matrix is `a[r * n + c][l]` (only the lower triangle is
+/// read, and it is overwritten by the factors), `rhs[r][l]` becomes x_r. LDLᵀ factorisation
+/// without pivoting and without square roots, then L z = rhs, D y = z, Lᵀ x = y.
+/// `degree[l]` ≤ n is the size of lane l's own system: rows and columns from it on must
+/// be those of the identity (right-hand side 0); they then change nothing in its first
+/// `degree[l]` rows (every multiplier they meet is exactly 0), so each lane gets exactly the
+/// numbers of solving its own system alone.
+///
+/// Why lanes: one ~6 × 6 factorisation is a chain of dependent divisions and updates; side
+/// by side, each operation acts on the same entry of independent systems, which the
+/// compiler vectorises and the processor overlaps.
+fn solve_ldlt(
+    a: &mut [Lanes],
+    rhs: &mut [Lanes],
+    n: usize,
+    degree: &[usize; LANES],
+    tiny: Real,
+) -> [LaneSolve; LANES] {
+    let mut out = [LaneSolve::Solved; LANES];
     for k in 0..n {
-        let mut p = k;
-        let mut best = a[k * n + k].abs();
-        for r in k + 1..n {
-            let v = a[r * n + k].abs();
-            if v > best {
-                best = v;
-                p = r;
+        let d = a[k * n + k];
+        for l in 0..LANES {
+            if out[l] == LaneSolve::Solved && (d[l].is_nan() || d[l] <= tiny) {
+                // The lane goes on with meaningless numbers, which are never read.
+                let row = rhs[..degree[l]].iter().position(|v| !v[l].is_finite());
+                out[l] = LaneSolve::Singular(row);
             }
         }
-        if best.is_nan() || best <= tiny {
-            return false;
-        }
-        if p != k {
-            for col in k..n {
-                a.swap(k * n + col, p * n + col);
-            }
-            rhs.swap(k, p);
-        }
-        let pivot = a[k * n + k];
+        let inv = d.map(|d| 1.0 / d);
+        // Eliminate column k below the pivot: the trailing lower triangle loses
+        // l_rk a_ck with a_ck still undivided, so the column is scaled to L only afterwards.
         for r in k + 1..n {
-            let f = a[r * n + k] / pivot;
-            if f != 0.0 {
-                for col in k + 1..n {
-                    a[r * n + col] -= f * a[k * n + col];
+            let ark = a[r * n + k];
+            let lrk: Lanes = std::array::from_fn(|l| ark[l] * inv[l]);
+            for c in k + 1..=r {
+                let ack = a[c * n + k];
+                let e = &mut a[r * n + c];
+                for l in 0..LANES {
+                    e[l] -= lrk[l] * ack[l];
                 }
-                rhs[r] -= f * rhs[k];
+            }
+            let zk = rhs[k];
+            for l in 0..LANES {
+                rhs[r][l] -= lrk[l] * zk[l];
+            }
+        }
+        for r in k + 1..n {
+            for l in 0..LANES {
+                a[r * n + k][l] *= inv[l];
             }
         }
     }
     for k in (0..n).rev() {
-        let mut s = rhs[k];
-        for col in k + 1..n {
-            s -= a[k * n + col] * rhs[col];
+        let dk = a[k * n + k];
+        let mut x: Lanes = std::array::from_fn(|l| rhs[k][l] / dk[l]);
+        for r in k + 1..n {
+            let lrk = a[r * n + k];
+            for l in 0..LANES {
+                x[l] -= lrk[l] * rhs[r][l];
+            }
         }
-        rhs[k] = s / a[k * n + k];
+        rhs[k] = x;
     }
-    rhs[..n].iter().all(|v| v.is_finite())
+    for l in 0..LANES {
+        if out[l] == LaneSolve::Solved {
+            if let Some(row) = rhs[..degree[l]].iter().position(|v| !v[l].is_finite()) {
+                out[l] = LaneSolve::NonFinite(row);
+            }
+        }
+    }
+    out
 }
 
 /// Why step 3 failed on a bubble.
@@ -501,76 +553,161 @@ enum SolveFailure {
     NonFinite { bubble: usize, partner: usize },
 }
 
-/// Step 3 for every bubble: forces into `net.f_i` / `net.f_j`.
+/// The [`LANES`] systems of one [`solve_ldlt`] and their inputs, lane-major, reused.
+#[derive(Debug, Default)]
+struct Systems {
+    m: Vec<Lanes>,
+    rhs: Vec<Lanes>,
+    /// Slot angles and direction components, by row.
+    angle: Vec<Lanes>,
+    dir_x: Vec<Lanes>,
+    dir_y: Vec<Lanes>,
+}
+
+impl Systems {
+    /// Lane l: G F = (2π/R)(x + q F⁽ⁿ⁾²) of eq. (10) of `members[l]` (see [`force_step`];
+    /// lower triangle of G only), padded to n × n with the identity; an empty lane is the
+    /// identity alone.
+    fn build(&mut self, net: &Network, radii: &[Real], members: &[Option<usize>; LANES], n: usize) {
+        for v in [
+            &mut self.rhs,
+            &mut self.angle,
+            &mut self.dir_x,
+            &mut self.dir_y,
+        ] {
+            v.resize(n, [0.0; LANES]);
+        }
+        self.m.resize(n * n, [0.0; LANES]);
+        let mut degree = [0; LANES];
+        for (lane, &bubble) in members.iter().enumerate() {
+            let slots = bubble.map_or(0..0, |b| net.slots(b));
+            degree[lane] = slots.len();
+            let to_unit = bubble.map_or(0.0, |b| 2.0 * PI / radii[b]);
+            for (row, s) in slots.enumerate() {
+                self.angle[row][lane] = net.slot_angle[s];
+                self.dir_x[row][lane] = net.slot_dir[s].x;
+                self.dir_y[row][lane] = net.slot_dir[s].y;
+                let c = net.slot_contact[s] as usize;
+                let x = if net.slot_is_i[s] {
+                    net.x_ij[c]
+                } else {
+                    net.x_ji[c]
+                };
+                let f_old = net.force[c];
+                self.rhs[row][lane] = (x + net.slot_q[s] * f_old * f_old) * to_unit;
+            }
+            for row in degree[lane]..n {
+                self.rhs[row][lane] = 0.0;
+            }
+        }
+        // Every lane at once (padding rows get numbers that are overwritten below).
+        for row in 0..n {
+            let (ar, xr, yr) = (self.angle[row], self.dir_x[row], self.dir_y[row]);
+            for col in 0..row {
+                let (ac, xc, yc) = (self.angle[col], self.dir_x[col], self.dir_y[col]);
+                let e = &mut self.m[row * n + col];
+                for l in 0..LANES {
+                    let (u, v) = (Vec2::new(xr[l], yr[l]), Vec2::new(xc[l], yc[l]));
+                    e[l] = -g_from_angle(ar[l] - ac[l], u, v);
+                }
+            }
+            self.m[row * n + row] = [G_ABS_MAX; LANES]; // −g(0) = 3/2
+        }
+        for (lane, &deg) in degree.iter().enumerate() {
+            for row in deg..n {
+                for col in 0..row {
+                    self.m[row * n + col][lane] = 0.0;
+                }
+                self.m[row * n + row][lane] = 1.0;
+            }
+        }
+    }
+}
+
+/// The damped forces of eq. (14) from lane `lane` of the solution of [`solve_ldlt`] into
+/// `net.f_i` / `net.f_j`, or the failure of `bubble`.
+fn store_forces(
+    net: &mut Network,
+    bubble: usize,
+    solve: LaneSolve,
+    f: &[Lanes],
+    lane: usize,
+    damping: Real,
+) -> Result<(), SolveFailure> {
+    let slots = net.slots(bubble);
+    let non_finite = |row: usize| SolveFailure::NonFinite {
+        bubble,
+        partner: net.slot_partner[slots.start + row] as usize,
+    };
+    match solve {
+        LaneSolve::Solved => {}
+        LaneSolve::Singular(None) => {
+            return Err(SolveFailure::Singular {
+                bubble,
+                degree: slots.len(),
+            })
+        }
+        LaneSolve::Singular(Some(row)) | LaneSolve::NonFinite(row) => return Err(non_finite(row)),
+    }
+    for (row, s) in slots.clone().enumerate() {
+        let c = net.slot_contact[s] as usize;
+        let f = damping * f[row][lane] + (1.0 - damping) * net.force[c];
+        if !f.is_finite() {
+            return Err(non_finite(row));
+        }
+        if net.slot_is_i[s] {
+            net.f_i[c] = f;
+        } else {
+            net.f_j[c] = f;
+        }
+    }
+    Ok(())
+}
+
+/// Step 3 for every bubble: forces into `net.f_i` / `net.f_j`; on failure that of the
+/// first failing bubble in index order.
+///
+/// Eq. (10) with the lagged quadratic term, M F = x + q F⁽ⁿ⁾², is solved as
+/// G F = (2π/R_i)(x + q F⁽ⁿ⁾²) with G\[s,t\] = −g(θ_s − θ_t) = −(2π/R_i) M\[s,t\]. G is symmetric
+/// positive definite for distinct contact angles: −g(θ) = Σ_{n≥2} 2 cos(nθ)/(n² − 1) has
+/// positive Fourier coefficients only, and a finite sum of point masses is never a
+/// trigonometric polynomial of degree 1. So [`solve_ldlt`] needs no pivoting; a pivot not
+/// above [`SINGULAR_PIVOT`] times the largest entry, G\[s,s\] = −g(0) = 3/2 (eq. 3), is the
+/// singular case of two contacts in the same direction.
+///
+/// Consecutive bubbles with contacts go [`LANES`] at a time into the lanes of one
+/// [`solve_ldlt`], padded to the largest degree among them.
 fn force_step(
     net: &mut Network,
     radii: &[Real],
     damping: Real,
-    heap_m: &mut Vec<Real>,
-    heap_b: &mut Vec<Real>,
+    sys: &mut Systems,
 ) -> Result<(), SolveFailure> {
-    let mut stack_m = [0.0; STACK_DEGREE * STACK_DEGREE];
-    let mut stack_b = [0.0; STACK_DEGREE];
-    for bubble in 0..radii.len() {
-        let slots = net.slots(bubble);
-        let deg = slots.len();
-        if deg == 0 {
+    let tiny = SINGULAR_PIVOT * G_ABS_MAX;
+    let mut next = 0;
+    while next < radii.len() {
+        // The next LANES bubbles with contacts (fewer at the end).
+        let mut members = [None; LANES];
+        let mut degree = [0; LANES];
+        let mut count = 0;
+        while next < radii.len() && count < LANES {
+            let deg = net.slots(next).len();
+            if deg > 0 {
+                members[count] = Some(next);
+                degree[count] = deg;
+                count += 1;
+            }
+            next += 1;
+        }
+        let n = degree.iter().copied().max().unwrap_or(0);
+        if n == 0 {
             continue;
         }
-        let (m, rhs) = if deg <= STACK_DEGREE {
-            (&mut stack_m[..deg * deg], &mut stack_b[..deg])
-        } else {
-            heap_m.resize(deg * deg, 0.0);
-            heap_b.resize(deg, 0.0);
-            (&mut heap_m[..deg * deg], &mut heap_b[..deg])
-        };
-        let r = radii[bubble];
-        let scale = -r / (2.0 * PI);
-        for (row, s) in slots.clone().enumerate() {
-            let (us, angle_s) = (net.slot_direction(s), net.slot_angle(s));
-            m[row * deg + row] = scale * -1.5; // g(0) = −3/2
-            for (col, t) in slots.clone().enumerate().skip(row + 1) {
-                let ut = net.slot_direction(t);
-                let v = scale * g_from_angle(angle_s - net.slot_angle(t), us, ut);
-                m[row * deg + col] = v;
-                m[col * deg + row] = v;
-            }
-            let c = net.slot_contact[s] as usize;
-            let x = if net.slot_is_i[s] {
-                net.x_ij[c]
-            } else {
-                net.x_ji[c]
-            };
-            let f_old = net.force[c];
-            rhs[row] = x + quadratic_coefficient(r, radii[net.slot_partner(s)]) * f_old * f_old;
-        }
-        if !solve_dense(m, rhs, deg) {
-            return Err(if rhs[..deg].iter().all(|v| v.is_finite()) {
-                SolveFailure::Singular {
-                    bubble,
-                    degree: deg,
-                }
-            } else {
-                let row = rhs[..deg].iter().position(|v| !v.is_finite()).unwrap_or(0);
-                SolveFailure::NonFinite {
-                    bubble,
-                    partner: net.slot_partner(slots.start + row),
-                }
-            });
-        }
-        for (row, s) in slots.enumerate() {
-            let c = net.slot_contact[s] as usize;
-            let f = damping * rhs[row] + (1.0 - damping) * net.force[c];
-            if !f.is_finite() {
-                return Err(SolveFailure::NonFinite {
-                    bubble,
-                    partner: net.slot_partner(s),
-                });
-            }
-            if net.slot_is_i[s] {
-                net.f_i[c] = f;
-            } else {
-                net.f_j[c] = f;
+        sys.build(net, radii, &members, n);
+        let solves = solve_ldlt(&mut sys.m, &mut sys.rhs, n, &degree, tiny);
+        for (lane, &bubble) in members.iter().enumerate() {
+            if let Some(bubble) = bubble {
+                store_forces(net, bubble, solves[lane], &sys.rhs, lane, damping)?;
             }
         }
     }
@@ -596,9 +733,14 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
     let mut list = NeighbourList::new(params.skin);
     let mut bulge = vec![0.0; n];
     let mut net_force = vec![Vec2::ZERO; n];
+    // Σ_k |F_ik| per bubble: of the starting forces, then of step 6.
     let mut force_sum = vec![0.0; n];
+    for c in 0..net.len() {
+        force_sum[net.i[c] as usize] += net.force[c].abs();
+        force_sum[net.j[c] as usize] += net.force[c].abs();
+    }
     let mut new_contacts: Vec<NewContact> = Vec::new();
-    let (mut heap_m, mut heap_b) = (Vec::new(), Vec::new());
+    let mut systems = Systems::default();
     let mut best = Snapshot::default();
     let mut best_net_force = Real::INFINITY;
     let mut failed = false;
@@ -607,6 +749,9 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         outcome.iterations += 1;
 
         // 1. (B) eq. (15).
+        if !net.indexed {
+            net.index(&radii);
+        }
         if let Err(c) = net.refresh_geometry(&bx, &pos) {
             outcome.stop = StopReason::NonFinite {
                 what: format!(
@@ -624,18 +769,10 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
             net.x_ji[c] += ri / (ri + rj) * delta;
         }
 
-        // 2. New contacts from eq. (17).
-        if !net.indexed {
-            net.index(n);
-        }
-        bulge.fill(0.0);
-        for c in 0..net.len() {
-            let f = net.force[c].abs();
-            bulge[net.i[c] as usize] += f;
-            bulge[net.j[c] as usize] += f;
-        }
-        for (b, r) in bulge.iter_mut().zip(&radii) {
-            *b *= r * G_ABS_MAX / (2.0 * PI);
+        // 2. New contacts from eq. (17). Σ_k |F_ik| is that of step 6 of the previous
+        // iteration (the forces have not changed since).
+        for ((b, sum), r) in bulge.iter_mut().zip(&force_sum).zip(&radii) {
+            *b = sum * (r * G_ABS_MAX / (2.0 * PI));
         }
         let margin = 2.0 * bulge.iter().copied().fold(0.0, Real::max);
         if !margin.is_finite() {
@@ -683,11 +820,14 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         net.merge(&new_contacts);
         outcome.contact_changes += new_contacts.len();
         if !net.indexed {
-            net.index(n);
+            net.index(&radii);
+            for c in 0..net.len() {
+                net.set_slot_geometry(c);
+            }
         }
 
         // 3. (A) eq. (10) per bubble, lagged quadratic term, damping eq. (14).
-        if let Err(failure) = force_step(&mut net, &radii, damping, &mut heap_m, &mut heap_b) {
+        if let Err(failure) = force_step(&mut net, &radii, damping, &mut systems) {
             outcome.stop = StopReason::NonFinite {
                 what: match failure {
                     SolveFailure::Singular { bubble, degree } => format!(
@@ -724,18 +864,13 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         }
         outcome.contact_changes += net.compact();
 
-        // 5. (C) eq. (12).
+        // 5. (C) eq. (12), and the sums of step 6 (eq. 13) in the same pass.
         let mut residual: Real = 0.0;
-        for c in 0..net.len() {
-            residual = residual.max((net.f_i[c] - net.f_j[c]).abs());
-            net.force[c] = 0.5 * (net.f_i[c] + net.f_j[c]);
-        }
-        outcome.action_reaction_residual = residual;
-
-        // 6. Check: largest net force, eq. (13).
         net_force.fill(Vec2::ZERO);
         force_sum.fill(0.0);
         for c in 0..net.len() {
+            residual = residual.max((net.f_i[c] - net.f_j[c]).abs());
+            net.force[c] = 0.5 * (net.f_i[c] + net.f_j[c]);
             let (i, j) = (net.i[c] as usize, net.j[c] as usize);
             let f = net.force[c] * net.normal[c];
             net_force[i] -= f;
@@ -743,6 +878,9 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
             force_sum[i] += net.force[c].abs();
             force_sum[j] += net.force[c].abs();
         }
+        outcome.action_reaction_residual = residual;
+
+        // 6. Check: largest net force, eq. (13).
         let fmax = net_force.iter().map(|f| f.length()).fold(0.0, Real::max);
         if !fmax.is_finite() {
             outcome.stop = StopReason::NonFinite {
@@ -791,22 +929,127 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
 mod tests {
     use super::*;
 
+    /// Lane `lane` of an n × n lane system: `a` (row-major, full) padded with the identity;
+    /// the upper triangle is poisoned with NaN (it must not be read).
+    fn put(m: &mut [Lanes], rhs: &mut [Lanes], n: usize, lane: usize, a: &[Real], b: &[Real]) {
+        let deg = b.len();
+        for r in 0..n {
+            for c in 0..n {
+                m[r * n + c][lane] = match (r < deg && c < deg, r == c) {
+                    _ if c > r => Real::NAN,
+                    (true, _) => a[r * deg + c],
+                    (false, true) => 1.0,
+                    (false, false) => 0.0,
+                };
+            }
+            rhs[r][lane] = if r < deg { b[r] } else { 0.0 };
+        }
+    }
+
+    fn matvec(a: &[Real], x: &[Real]) -> Vec<Real> {
+        let n = x.len();
+        (0..n)
+            .map(|r| (0..n).map(|c| a[r * n + c] * x[c]).sum())
+            .collect()
+    }
+
+    /// The eq. (10) matrix −g(θ_s − θ_t) of contacts at these angles.
+    fn g_matrix(angles: &[Real]) -> Vec<Real> {
+        let dir = |t: Real| Vec2::new(t.cos(), t.sin());
+        let n = angles.len();
+        let mut m = vec![0.0; n * n];
+        for r in 0..n {
+            for c in 0..n {
+                m[r * n + c] = -crate::morse_witten::g(angles[r] - angles[c]);
+                let fast = -g_from_angle(angles[r] - angles[c], dir(angles[r]), dir(angles[c]));
+                assert!((m[r * n + c] - fast).abs() < 1e-14);
+            }
+        }
+        m
+    }
+
     #[test]
-    fn dense_solve_with_pivoting() {
-        // Needs a row swap: zero in the first pivot position.
-        let mut a = [0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 2.0, 0.0, 1.0];
-        let x = [1.0, -2.0, 3.0];
-        let mut b = [0.0; 3];
-        for r in 0..3 {
-            b[r] = (0..3).map(|c| a[r * 3 + c] * x[c]).sum();
+    fn ldlt_lanes_solve_each_system_as_if_alone() {
+        let spd = vec![4.0, 2.0, -1.0, 2.0, 5.0, 0.5, -1.0, 0.5, 3.0];
+        let x3 = [1.0, -2.0, 3.0];
+        let g6 = g_matrix(&[0.1, 1.2, 2.0, 3.0, -2.2, -0.9]);
+        let x6 = [0.3, 0.1, 0.25, 0.0, 0.4, 0.2];
+        // Two contacts in the same direction: two equal rows.
+        let singular = vec![1.5, 1.5, 1.5, 1.5];
+        // Indefinite: the second pivot is 1 − 4 < 0.
+        let indefinite = vec![1.0, 2.0, 2.0, 1.0];
+        let systems: [(&[Real], Vec<Real>); LANES] = [
+            (&spd, matvec(&spd, &x3)),
+            (&g6, matvec(&g6, &x6)),
+            (&singular, vec![1.0, 1.0]),
+            (&indefinite, vec![1.0, 1.0]),
+        ];
+        let n = 6;
+        let (mut m, mut rhs) = (vec![[0.0; LANES]; n * n], vec![[0.0; LANES]; n]);
+        for (lane, (a, b)) in systems.iter().enumerate() {
+            put(&mut m, &mut rhs, n, lane, a, b);
         }
-        assert!(solve_dense(&mut a, &mut b, 3));
-        for k in 0..3 {
-            assert!((b[k] - x[k]).abs() < 1e-14);
+        let out = solve_ldlt(&mut m, &mut rhs, n, &[3, 6, 2, 2], 1e-13);
+        let expect = [
+            LaneSolve::Solved,
+            LaneSolve::Solved,
+            LaneSolve::Singular(None),
+            LaneSolve::Singular(None),
+        ];
+        assert_eq!(out, expect);
+        for (lane, x) in [(0, &x3[..]), (1, &x6[..])] {
+            for (k, xk) in x.iter().enumerate() {
+                assert!((rhs[k][lane] - xk).abs() < 1e-12, "lane {lane} row {k}");
+            }
+            // Bit for bit the solution of the system alone, at its own size.
+            let (a, b) = &systems[lane];
+            let deg = b.len();
+            let (mut m1, mut rhs1) = (vec![[0.0; LANES]; deg * deg], vec![[0.0; LANES]; deg]);
+            put(&mut m1, &mut rhs1, deg, 0, a, b);
+            for other in 1..LANES {
+                put(&mut m1, &mut rhs1, deg, other, &[], &[]);
+            }
+            let alone = solve_ldlt(&mut m1, &mut rhs1, deg, &[deg, 0, 0, 0], 1e-13);
+            assert_eq!(alone[0], LaneSolve::Solved);
+            for k in 0..deg {
+                assert_eq!(rhs[k][lane].to_bits(), rhs1[k][0].to_bits());
+            }
         }
-        let mut singular = [1.0, 2.0, 2.0, 4.0];
-        let mut b = [1.0, 2.0];
-        assert!(!solve_dense(&mut singular, &mut b, 2));
+    }
+
+    #[test]
+    fn ldlt_reports_non_finite_input() {
+        let (mut m, mut rhs) = (vec![[0.0; LANES]; 4], vec![[0.0; LANES]; 2]);
+        put(
+            &mut m,
+            &mut rhs,
+            2,
+            0,
+            &[1.5, 0.2, 0.2, 1.5],
+            &[1.0, Real::NAN],
+        );
+        put(
+            &mut m,
+            &mut rhs,
+            2,
+            1,
+            &[Real::NAN, 0.0, 0.0, 1.5],
+            &[1.0, 1.0],
+        );
+        put(
+            &mut m,
+            &mut rhs,
+            2,
+            2,
+            &[0.0, 0.0, 0.0, 1.5],
+            &[1.0, Real::INFINITY],
+        );
+        put(&mut m, &mut rhs, 2, 3, &[], &[]);
+        let out = solve_ldlt(&mut m, &mut rhs, 2, &[2, 2, 2, 0], 1e-13);
+        assert_eq!(out[0], LaneSolve::NonFinite(0)); // the NaN reaches x_0 in Lᵀ x = y
+        assert_eq!(out[1], LaneSolve::Singular(None));
+        assert_eq!(out[2], LaneSolve::Singular(Some(1)));
+        assert_eq!(out[3], LaneSolve::Solved);
     }
 
     #[test]
@@ -838,7 +1081,7 @@ mod tests {
         assert_eq!(keys, vec![(0, 1), (0, 2), (0, 3), (2, 3), (3, 4)]);
         assert_eq!(net.force, vec![0.5, 0.0, 0.5, 0.5, 0.0]);
         assert_eq!(net.x_ji, vec![0.2, 0.4, 0.2, 0.2, 0.4]);
-        net.index(5);
+        net.index(&[1.0; 5]);
         assert_eq!(net.slots(0).len(), 3);
         assert_eq!(net.slots(3).len(), 3);
         net.remove = vec![false, true, false, false, true];
