@@ -33,7 +33,7 @@
 
 use crate::contacts::{ContactStore, Side};
 use crate::math::Real;
-use crate::math::{IVec2, Vec2};
+use crate::math::Vec2;
 use crate::morse_witten::{g_from_angle, quadratic_coefficient};
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -400,6 +400,8 @@ struct Blocks {
     previous: BlockLayout,
     /// Bubbles whose block the last build computed (the others were kept).
     rebuilt: usize,
+    /// Scratch: each contact's index in the previous build, or [`NONE`].
+    earlier: Vec<u32>,
     /// v gathered into slot order, and the rows of the blocks times it.
     slot_in: Vec<Real>,
     slot_out: Vec<Real>,
@@ -412,11 +414,22 @@ struct BlockLayout {
     offset: Vec<usize>,
     slot_offset: Vec<usize>,
     value: Vec<Real>,
-    /// Per slot: the partner and image shift seen from the slot's bubble, and the direction
-    /// the bubble's block was computed at (kept with the block).
-    partner: Vec<(u32, IVec2)>,
+    /// The contacts' keys (order-preserving packing of [`crate::contacts::ContactKey`]),
+    /// each slot's contact, and the direction each slot's block was computed at.
+    key: Vec<u128>,
+    slot_contact: Vec<u32>,
     reference: Vec<Vec2>,
 }
+
+/// The key of contact c packed into one integer with the same order.
+fn packed_key(cs: &ContactStore, c: usize) -> u128 {
+    let (i, j, sx, sy) = cs.key(c);
+    let flip = |x: i32| (x as u32 ^ 0x8000_0000) as u128;
+    (i as u128) << 96 | (j as u128) << 64 | flip(sx) << 32 | flip(sy)
+}
+
+/// No earlier contact.
+const NONE: u32 = u32::MAX;
 
 impl Blocks {
     fn of(&self, bubble: usize) -> &[Real] {
@@ -438,12 +451,30 @@ impl Blocks {
         let n_slots = 2 * cs.len();
         std::mem::swap(&mut self.current, &mut self.previous);
         let (new, previous) = (&mut self.current, &self.previous);
+        // Each contact's index in the previous build (a merge of the two sorted key lists;
+        // an unsorted list only loses matches, and with them reuse).
+        new.key.clear();
+        new.key.extend((0..cs.len()).map(|c| packed_key(cs, c)));
+        let earlier = &mut self.earlier;
+        earlier.clear();
+        earlier.resize(cs.len(), NONE);
+        let mut k = 0;
+        for (c, key) in new.key.iter().enumerate() {
+            while k < previous.key.len() && previous.key[k] < *key {
+                k += 1;
+            }
+            if k < previous.key.len() && previous.key[k] == *key {
+                earlier[c] = k as u32;
+            }
+        }
         let same_bubbles = previous.slot_offset.len() == n + 1;
         new.offset.clear();
         new.offset.push(0);
         new.slot_offset.clear();
         new.slot_offset.push(0);
-        new.partner.clear();
+        new.slot_contact.clear();
+        new.slot_contact
+            .extend((0..n_slots).map(|s| cs.slot_contact(s) as u32));
         new.reference.clear();
         let mut reuse = Vec::with_capacity(n);
         let mut total = 0;
@@ -453,34 +484,31 @@ impl Blocks {
             total += deg * deg;
             new.offset.push(total);
             new.slot_offset.push(slots.end);
-            let mut force_sum = 0.0;
-            for s in slots.clone() {
-                let c = cs.slot_contact(s);
-                let shift = match cs.slot_side(s) {
-                    Side::I => cs.shift[c],
-                    Side::J => -cs.shift[c],
-                };
-                new.partner.push((cs.slot_partner(s) as u32, shift));
-                force_sum += cs.force[c].max(0.0);
-            }
             let old = if same_bubbles {
                 previous.slot_offset[bubble]..previous.slot_offset[bubble + 1]
             } else {
                 0..0
             };
-            let turn = if budget > 0.0 {
-                (PI * budget / ((PI + 0.5) * radii[bubble] * force_sum)).min(MAX_TURN)
-            } else {
-                0.0
-            };
-            let kept = same_bubbles
+            // The same contacts in the same slots as the block of the previous build?
+            let same = deg > 0
                 && old.len() == deg
-                && deg > 0
-                && previous.partner[old.clone()] == new.partner[slots.clone()]
-                && slots
+                && slots.clone().zip(old.clone()).all(|(s, o)| {
+                    earlier[new.slot_contact[s] as usize] == previous.slot_contact[o]
+                });
+            let kept = same && {
+                let force_sum: Real = slots
                     .clone()
-                    .zip(old.clone())
-                    .all(|(s, o)| (cs.slot_direction(s) - previous.reference[o]).length() <= turn);
+                    .map(|s| cs.force[cs.slot_contact(s)].max(0.0))
+                    .sum();
+                let turn = if budget > 0.0 {
+                    (PI * budget / ((PI + 0.5) * radii[bubble] * force_sum)).min(MAX_TURN)
+                } else {
+                    0.0
+                };
+                slots.clone().zip(old.clone()).all(|(s, o)| {
+                    (cs.slot_direction(s) - previous.reference[o]).length_squared() <= turn * turn
+                })
+            };
             if kept {
                 new.reference.extend_from_slice(&previous.reference[old]);
             } else {
@@ -618,6 +646,7 @@ fn for_bubble_chunks(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::IVec2;
     use crate::morse_witten::g;
     use crate::space::PeriodicBox;
 
@@ -650,7 +679,7 @@ mod tests {
                 radii.push(0.9 + 0.2 * uniform());
             }
         }
-        let mut cs = ContactStore::new();
+        let mut keys = Vec::new();
         for y in 0..side {
             for x in 0..side {
                 let b = (y * side + x) as u32;
@@ -659,10 +688,15 @@ mod tests {
                 let sx = IVec2::new(((x + 1) / side) as i32, 0);
                 let sy = IVec2::new(0, ((y + 1) / side) as i32);
                 for (partner, shift) in [(right, sx), (up, sy)] {
-                    let (i, j, sx, sy) = crate::contacts::canonical_key(b, partner, shift);
-                    cs.push(i, j, IVec2::new(sx, sy), 0.0);
+                    keys.push(crate::contacts::canonical_key(b, partner, shift));
                 }
             }
+        }
+        // Sorted by key, as the default scheme's candidates are.
+        keys.sort_unstable();
+        let mut cs = ContactStore::new();
+        for (i, j, sx, sy) in keys {
+            cs.push(i, j, IVec2::new(sx, sy), 0.0);
         }
         cs.refresh_geometry(&bx, &pos);
         cs.index(n);
@@ -806,5 +840,15 @@ mod tests {
             }
             assert_eq!(kept_some, kept.iter().zip(&exact).any(|(a, b)| a != b));
         }
+        // The same contacts listed in reverse order: no block may be kept for the wrong slots.
+        let mut reversed = ContactStore::new();
+        for c in (0..before.len()).rev() {
+            reversed.push(before.i[c], before.j[c], before.shift[c], before.force[c]);
+        }
+        reversed.refresh_geometry(&bx, &pos);
+        reversed.index(n);
+        let (kept, _) = product(Some(&before), &reversed, &radii, budget, &reversed.force);
+        let (exact, _) = product(None, &reversed, &radii, 0.0, &reversed.force);
+        assert_eq!(kept, exact);
     }
 }
