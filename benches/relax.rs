@@ -140,14 +140,31 @@ fn bench_relax(
     (report, probe, t)
 }
 
-fn relax_vs_n(c: &mut Criterion<Clock>) {
-    let mut group = c.benchmark_group("relax");
-    let clock = Clock::from_env();
-    let sizes: Vec<usize> = common::sizes(&SIZES)
+/// [`bench_relax`] with the id `label/N` and the default single-run threshold.
+fn bench_relax_at_n(
+    group: &mut criterion::BenchmarkGroup<'_, Clock>,
+    clock: &Clock,
+    label: &str,
+    foam: &Foam,
+    p: &SolverParams,
+) -> (SolveReport, Foam, Duration) {
+    let id = BenchmarkId::new(label, foam.len());
+    bench_relax(group, clock, id, label, foam, p, single_run_above())
+}
+
+/// The sizes of `sizes` that the disordered workloads are built for (N ≤ 100 in quick mode).
+fn disordered_sizes(sizes: &[usize]) -> Vec<usize> {
+    common::sizes(sizes)
         .into_iter()
         .filter(|&n| n <= common::disordered_max_n())
         .filter(|&n| !common::quick() || n <= 100)
-        .collect();
+        .collect()
+}
+
+fn relax_vs_n(c: &mut Criterion<Clock>) {
+    let mut group = c.benchmark_group("relax");
+    let clock = Clock::from_env();
+    let sizes = disordered_sizes(&SIZES);
     // Quick mode: φ = 0.14 only.
     let phis: &[Real] = if common::quick() { &PHIS[..1] } else { &PHIS };
     for &phi in phis {
@@ -157,16 +174,7 @@ fn relax_vs_n(c: &mut Criterion<Clock>) {
             for scheme in [Scheme::Newton, Scheme::Fire, Scheme::Paper] {
                 let label = format!("{scheme}-phi{phi}");
                 let p = params(scheme, SolverParams::default().tolerances.net_force);
-                let id = BenchmarkId::new(label.clone(), n);
-                let (r, _, _) = bench_relax(
-                    &mut group,
-                    &clock,
-                    id,
-                    &label,
-                    &foam,
-                    &p,
-                    single_run_above(),
-                );
+                let (r, _, _) = bench_relax_at_n(&mut group, &clock, &label, &foam, &p);
                 iterations.push((scheme, r.iterations, r.converged));
             }
             let paper = iterations[2].1;
@@ -336,27 +344,13 @@ fn tolerance_ladder(c: &mut Criterion<Clock>) {
 fn block_reuse(c: &mut Criterion<Clock>) {
     let mut group = c.benchmark_group("skip");
     let clock = Clock::from_env();
-    let sizes: Vec<usize> = [100, 1000]
-        .into_iter()
-        .filter(|&n| n <= common::disordered_max_n() && n <= common::max_n())
-        .filter(|&n| !common::quick() || n <= 100)
-        .collect();
-    for n in sizes {
+    for n in disordered_sizes(&[100, 1000]) {
         let foam = start(n, 0.14);
         for reuse in [true, false] {
             let mut p = SolverParams::default();
             p.fire.reuse_blocks = reuse;
             let label = format!("g-blocks-{}", if reuse { "kept" } else { "rebuilt" });
-            let id = BenchmarkId::new(label.clone(), n);
-            bench_relax(
-                &mut group,
-                &clock,
-                id,
-                &label,
-                &foam,
-                &p,
-                single_run_above(),
-            );
+            bench_relax_at_n(&mut group, &clock, &label, &foam, &p);
         }
     }
     group.finish();
