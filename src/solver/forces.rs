@@ -6,7 +6,7 @@
 //!
 //! s_c(F) = x_ij + x_ji − b_c = (A F)_c − Q_c F_c² − b_c,
 //!
-//! with A = Σ_i R_i G_i, G_i[s,t] = −g(θ_s − θ_t)/2π over the contacts s, t of bubble i, and
+//! with A = Σ_i R_i G_i, G_i\[s,t\] = −g(θ_s − θ_t)/2π over the contacts s, t of bubble i, and
 //! Q_c = q_ij + q_ji = R_i R_j / (2 (R_i + R_j)) (eq. 7). A contact has s_c = 0 and F_c ≥ 0; a
 //! non-contact has F_c = 0 and s_c ≥ 0, since s_c < 0 is exactly the overlap of eq. (17). The
 //! forces therefore solve the complementarity problem F ≥ 0, s(F) ≥ 0, F·s = 0, which is the
