@@ -593,10 +593,14 @@ impl Blocks {
                 }
             }
         };
-        let slot_bounds: Vec<usize> = (0..=n)
-            .map(|b| if b < n { cs.slots_of(b).start } else { n_slots })
-            .collect();
-        for_bubble_chunks(&mut self.slot_out, &slot_bounds, parallel, product);
+        // The slot bounds of the bubbles are those of the blocks' build (slot_offset).
+        debug_assert_eq!(self.current.slot_offset.len(), n + 1);
+        for_bubble_chunks(
+            &mut self.slot_out,
+            &self.current.slot_offset,
+            parallel,
+            product,
+        );
         let slot_out = &self.slot_out;
         let scatter = |(c, y): (usize, &mut Real)| {
             let [si, sj] = cs.slots_of_contact(c);
