@@ -119,6 +119,36 @@ impl ContactStore {
         filter!(i, j, shift, normal, distance, force, x_ij, x_ji);
     }
 
+    /// The same contacts with bubble b called `new_label[b]`: ends swapped (shift negated,
+    /// x_ij and x_ji exchanged) where that keeps i < j, sorted by key. Geometry is kept (a
+    /// relabelling moves nothing); the per-bubble view must be rebuilt with [`Self::index`].
+    pub fn relabelled(&self, new_label: &[u32]) -> ContactStore {
+        let mut order: Vec<(ContactKey, usize)> = (0..self.len())
+            .map(|c| {
+                let (i, j) = (new_label[self.i[c] as usize], new_label[self.j[c] as usize]);
+                (canonical_key(i, j, self.shift[c]), c)
+            })
+            .collect();
+        order.sort_unstable();
+        let mut out = ContactStore::new();
+        for ((i, j, sx, sy), c) in order {
+            let swapped = new_label[self.i[c] as usize] != i;
+            out.push(i, j, IVec2::new(sx, sy), self.force[c]);
+            let last = out.len() - 1;
+            out.distance[last] = self.distance[c];
+            if swapped {
+                out.normal[last] = -self.normal[c];
+                out.x_ij[last] = self.x_ji[c];
+                out.x_ji[last] = self.x_ij[c];
+            } else {
+                out.normal[last] = self.normal[c];
+                out.x_ij[last] = self.x_ij[c];
+                out.x_ji[last] = self.x_ji[c];
+            }
+        }
+        out
+    }
+
     /// Recompute normals and distances from the centres.
     pub fn refresh_geometry(&mut self, bx: &PeriodicBox, positions: &[Vec2]) {
         for c in 0..self.len() {

@@ -143,6 +143,40 @@ impl Foam {
         self.contacts.refresh_geometry(&self.bx, after);
     }
 
+    /// The same foam with its bubbles in the order `order` (new bubble k is old bubble
+    /// `order[k]`, a permutation of 0..N), contacts relabelled with it: nothing moves, so
+    /// every observable is the same, bubble by bubble.
+    pub fn renumbered(&self, order: &[u32]) -> Foam {
+        assert_eq!(
+            order.len(),
+            self.len(),
+            "a renumbering lists every bubble once"
+        );
+        let mut new_label = vec![u32::MAX; self.len()];
+        for (k, &old) in order.iter().enumerate() {
+            assert_eq!(
+                new_label[old as usize],
+                u32::MAX,
+                "bubble {old} listed twice"
+            );
+            new_label[old as usize] = k as u32;
+        }
+        let pick = |b: &[Real]| order.iter().map(|&o| b[o as usize]).collect::<Vec<_>>();
+        let positions = order
+            .iter()
+            .map(|&o| self.positions()[o as usize])
+            .collect();
+        let bubbles = Bubbles::new(positions, pick(self.radii()))
+            .expect("a permutation of valid bubbles is valid");
+        let mut contacts = self.contacts.relabelled(&new_label);
+        contacts.index(self.len());
+        Foam {
+            bx: self.bx,
+            bubbles,
+            contacts,
+        }
+    }
+
     /// Net force on every bubble, eq. (13): Σ_j F_ij (c_i − c_j)/|c_i − c_j| (repulsive
     /// contact forces push bubble i away from j).
     pub fn net_forces(&self) -> Vec<Vec2> {

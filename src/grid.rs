@@ -37,6 +37,10 @@
 //!   Two centres approach each other by at most the sum of their displacements, so until
 //!   then every pair within `R_i + R_j + margin` is still in the list.
 //!
+//! [`cell_order`] lists the bubbles cell by cell (row-major cells of a given side): a foam
+//! renumbered in that order keeps neighbours close in memory, which is what the solvers'
+//! per-contact and per-bubble loops need at 10⁵ bubbles and more.
+//!
 //! # Fallback
 //! If fewer than 3 cells of side ≥ cutoff fit along either axis (a box side below about
 //! three cutoffs), the 3 × 3 block would visit a cell twice and a pair could touch through
@@ -52,6 +56,23 @@
 
 use crate::math::{IVec2, Real, Vec2};
 use crate::space::PeriodicBox;
+
+/// The bubbles in cell order: wrapped centres binned into row-major cells of side at least
+/// `side` (at least one cell per axis), and within a cell by index. Deterministic; a
+/// permutation of 0..N for [`crate::foam::Foam::renumbered`].
+pub fn cell_order(bx: &PeriodicBox, positions: &[Vec2], side: Real) -> Vec<u32> {
+    let nx = (bx.lx() / side).floor().max(1.0) as usize;
+    let ny = (bx.ly() / side).floor().max(1.0) as usize;
+    let cell = |p: Vec2| {
+        let w = bx.wrap(p);
+        let cx = ((w.x / bx.lx() * nx as Real) as usize).min(nx - 1);
+        let cy = ((w.y / bx.ly() * ny as Real) as usize).min(ny - 1);
+        cy * nx + cx
+    };
+    let mut order: Vec<u32> = (0..positions.len() as u32).collect();
+    order.sort_by_key(|&b| (cell(positions[b as usize]), b));
+    order
+}
 
 /// A pair that may interact: bubble `i` and the image `shift` of bubble `j`, `i < j`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -562,5 +583,20 @@ mod tests {
             assert!((*w - (*p - b.shift_vector(*o))).length() < 1e-12);
         }
         assert_eq!(g.offsets[2], IVec2::new(2, -1));
+    }
+
+    #[test]
+    fn cell_order_lists_wrapped_cells_row_by_row() {
+        let b = bx(4.0, 3.0);
+        let positions = [
+            Vec2::new(-0.5, 0.5), // wraps to (3.5, 0.5): cell (3, 0)
+            Vec2::new(0.5, 0.5),  // cell (0, 0)
+            Vec2::new(8.2, -0.1), // wraps to (0.2, 2.9): cell (0, 2)
+            Vec2::new(3.9, 0.1),  // cell (3, 0), after bubble 0 by index
+            Vec2::new(1.2, 1.5),  // cell (1, 1)
+        ];
+        assert_eq!(cell_order(&b, &positions, 1.0), vec![1, 0, 3, 4, 2]);
+        // Cells larger than the box: one cell, the order of the indices.
+        assert_eq!(cell_order(&b, &positions, 10.0), vec![0, 1, 2, 3, 4]);
     }
 }

@@ -1,6 +1,8 @@
 //! Invariants of a converged random polydisperse foam (60 bubbles, CV 0.2, φ = 0.14):
 //! action–reaction and force balance, translation (across the box edge) and relabelling
-//! invariance, periodic images (a 2 × 1 supercell is the same foam), and bitwise determinism.
+//! invariance, periodic images (a 2 × 1 supercell is the same foam), renumbering (a
+//! 552-copy supercell, relaxed internally in cell order, comes back in the caller's numbering),
+//! and bitwise determinism.
 
 use mwfoam::analysis::{contact_forces, coordination, energy_per_bubble};
 use mwfoam::bubbles::Bubbles;
@@ -9,7 +11,7 @@ use mwfoam::foam::Foam;
 use mwfoam::generate::random_unjammed;
 use mwfoam::math::Vec2;
 use mwfoam::morse_witten::{g_between, quadratic_coefficient};
-use mwfoam::solver::{relax, SolverParams};
+use mwfoam::solver::{relax, SolverParams, RENUMBER_MIN_BUBBLES};
 use mwfoam::space::PeriodicBox;
 use std::f64::consts::PI;
 
@@ -169,4 +171,79 @@ fn the_same_input_gives_the_same_bits() {
             .collect::<Vec<_>>()
     };
     assert_eq!(bits(&a), bits(&b));
+}
+
+/// Σ_c F_c and the degree of every bubble: what a contact network attached to the wrong
+/// labels would change.
+fn force_sums(foam: &Foam) -> Vec<(f64, usize)> {
+    let cs = &foam.contacts;
+    (0..foam.len())
+        .map(|b| {
+            let slots = cs.slots_of(b);
+            let sum = slots.clone().map(|s| cs.force[cs.slot_contact(s)]).sum();
+            (sum, slots.len())
+        })
+        .collect()
+}
+
+#[test]
+fn renumbering_moves_nothing_and_is_undone_by_its_inverse() {
+    let foam = compress(start());
+    let n = foam.len();
+    let order: Vec<u32> = (0..n as u32).map(|k| (k * 37 + 11) % n as u32).collect();
+    let renumbered = foam.renumbered(&order);
+    let (net, net_r) = (foam.net_forces(), renumbered.net_forces());
+    let (sums, sums_r) = (force_sums(&foam), force_sums(&renumbered));
+    for (k, &old) in order.iter().enumerate() {
+        let old = old as usize;
+        assert_eq!(renumbered.positions()[k], foam.positions()[old]);
+        assert_eq!(renumbered.radii()[k], foam.radii()[old]);
+        assert_eq!(sums_r[k].1, sums[old].1, "degree of bubble {old}");
+        assert!((sums_r[k].0 - sums[old].0).abs() < 1e-15);
+        assert!((net_r[k] - net[old]).length() < 1e-15);
+    }
+    let mut back = vec![0u32; n];
+    for (k, &old) in order.iter().enumerate() {
+        back[old as usize] = k as u32;
+    }
+    // Contacts come back sorted by key, as the solver leaves them.
+    assert_eq!(renumbered.renumbered(&back), foam);
+}
+
+#[test]
+fn a_foam_relaxed_in_cell_order_comes_back_in_its_own_numbering() {
+    // 24 × 23 copies of the converged foam, numbered copy after copy: above the size from
+    // which the solver relaxes a renumbered copy, and already in equilibrium, so every
+    // bubble must come back where it was, with the contacts of its original.
+    let foam = compress(start());
+    let bx = *foam.periodic_box();
+    let (cx, cy) = (24, 23);
+    let big = PeriodicBox::new(cx as f64 * bx.lx(), cy as f64 * bx.ly()).unwrap();
+    let (mut pos, mut rad) = (Vec::new(), Vec::new());
+    for a in 0..cx {
+        for b in 0..cy {
+            let offset = Vec2::new(a as f64 * bx.lx(), b as f64 * bx.ly());
+            pos.extend(foam.positions().iter().map(|p| bx.wrap(*p) + offset));
+            rad.extend_from_slice(foam.radii());
+        }
+    }
+    let mut super_foam = Foam::new(big, Bubbles::new(pos.clone(), rad.clone()).unwrap()).unwrap();
+    assert!(super_foam.len() >= RENUMBER_MIN_BUBBLES);
+    let report = relax(&mut super_foam, &params());
+    assert!(report.converged, "{}", report.stop);
+    assert_eq!(super_foam.radii(), &rad[..]);
+    assert_eq!(super_foam.contacts.len(), cx * cy * foam.contacts.len());
+    let (sums, sums_super) = (force_sums(&foam), force_sums(&super_foam));
+    for (k, p) in super_foam.positions().iter().enumerate() {
+        assert!(
+            big.min_image(*p, pos[k]).length() < 1e-8,
+            "bubble {k} moved"
+        );
+        let original = sums[k % foam.len()];
+        assert_eq!(sums_super[k].1, original.1, "degree of bubble {k}");
+        assert!(
+            (sums_super[k].0 - original.0).abs() < 1e-8,
+            "forces on bubble {k}"
+        );
+    }
 }

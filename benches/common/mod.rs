@@ -276,19 +276,10 @@ pub fn sorted_by_cell(
     radii: &[Real],
     side: Real,
 ) -> (Vec<Vec2>, Vec<Real>) {
-    let nx = (bx.lx() / side).floor().max(1.0) as usize;
-    let ny = (bx.ly() / side).floor().max(1.0) as usize;
-    let cell = |p: Vec2| {
-        let w = bx.wrap(p);
-        let cx = ((w.x / bx.lx() * nx as Real) as usize).min(nx - 1);
-        let cy = ((w.y / bx.ly() * ny as Real) as usize).min(ny - 1);
-        cy * nx + cx
-    };
-    let mut order: Vec<usize> = (0..positions.len()).collect();
-    order.sort_by_key(|&i| (cell(positions[i]), i));
+    let order = mwfoam::grid::cell_order(bx, positions, side);
     (
-        order.iter().map(|&i| positions[i]).collect(),
-        order.iter().map(|&i| radii[i]).collect(),
+        order.iter().map(|&i| positions[i as usize]).collect(),
+        order.iter().map(|&i| radii[i as usize]).collect(),
     )
 }
 

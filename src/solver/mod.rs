@@ -239,8 +239,9 @@ pub fn relax(foam: &mut Foam, params: &SolverParams) -> SolveReport {
     sanitise_starting_forces(foam);
     let start = contact_keys(foam);
     let mut outcome = match params.scheme {
-        Scheme::Fire => fire::relax(foam, params, false),
-        Scheme::Newton => fire::relax(foam, params, true),
+        Scheme::Fire | Scheme::Newton => in_cell_order(foam, |work| {
+            fire::relax(work, params, params.scheme == Scheme::Newton)
+        }),
         Scheme::Paper => paper::relax(foam, params),
     };
     let end = contact_keys(foam);
@@ -265,6 +266,33 @@ pub fn relax(foam: &mut Foam, params: &SolverParams) -> SolveReport {
         action_reaction_residual: outcome.action_reaction_residual,
         failed_condition,
     }
+}
+
+/// From this many bubbles on, the default schemes relax a copy of the foam renumbered in
+/// cell order ([`crate::grid::cell_order`]) and map the result back: in a foam numbered in
+/// random spatial order (as generated) the per-contact and per-bubble loops miss the cache
+/// once the foam outgrows it. Measured (BENCHMARKS.md, "Renumbering"): 60 FIRE steps of a
+/// 10⁵-bubble foam 1.15× faster, no difference beyond the noise at 10⁴, whose working set
+/// fits the 4 MiB L2 of this machine. Below, the foam is relaxed in its own order: a
+/// renumbered relaxation reaches the same equilibrium but rounds differently on the way.
+pub const RENUMBER_MIN_BUBBLES: usize = 32_768;
+
+/// Run `relax` on `foam` renumbered in cell order (from [`RENUMBER_MIN_BUBBLES`] on), then
+/// put the result back in the caller's numbering.
+fn in_cell_order(foam: &mut Foam, relax: impl FnOnce(&mut Foam) -> SchemeOutcome) -> SchemeOutcome {
+    if foam.len() < RENUMBER_MIN_BUBBLES {
+        return relax(foam);
+    }
+    let side = 2.0 * foam.bubbles().max_radius();
+    let order = crate::grid::cell_order(foam.periodic_box(), foam.positions(), side);
+    let mut work = foam.renumbered(&order);
+    let outcome = relax(&mut work);
+    let mut back = vec![0u32; order.len()];
+    for (k, &old) in order.iter().enumerate() {
+        back[old as usize] = k as u32;
+    }
+    *foam = work.renumbered(&back);
+    outcome
 }
 
 /// Starting forces are only a warm start: a non-finite one becomes 0, and one above the
