@@ -229,8 +229,13 @@ fn a_foam_relaxed_in_cell_order_comes_back_in_its_own_numbering() {
     }
     let mut super_foam = Foam::new(big, Bubbles::new(pos.clone(), rad.clone()).unwrap()).unwrap();
     assert!(super_foam.len() >= RENUMBER_MIN_BUBBLES);
-    let report = relax(&mut super_foam, &params());
+    // Judged at a hundredth of the original's precision, the copies are in equilibrium from
+    // the first force solve on: the test is of the numbering, not of FIRE's path.
+    let mut judged = params();
+    judged.tolerances.net_force = 1e-7;
+    let report = relax(&mut super_foam, &judged);
     assert!(report.converged, "{}", report.stop);
+    assert_eq!(report.iterations, 0, "the copies start in equilibrium");
     assert_eq!(super_foam.radii(), &rad[..]);
     assert_eq!(super_foam.contacts.len(), cx * cy * foam.contacts.len());
     let (sums, sums_super) = (force_sums(&foam), force_sums(&super_foam));

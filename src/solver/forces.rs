@@ -159,12 +159,18 @@ impl ForceSolver {
         self.blocks.rebuilt
     }
 
-    fn energy(&self, f: &[Real], af: &[Real]) -> Real {
-        let mut e = 0.0;
+    /// E(F) of the module docs, and the sum of the magnitudes of its terms (the scale of
+    /// its rounding error).
+    fn energy(&self, f: &[Real], af: &[Real]) -> (Real, Real) {
+        let (mut e, mut scale) = (0.0, 0.0);
         for c in 0..f.len() {
-            e += 0.5 * f[c] * af[c] - self.q[c] * f[c] * f[c] * f[c] / 3.0 - self.b[c] * f[c];
+            let quadratic = 0.5 * f[c] * af[c];
+            let cubic = self.q[c] * f[c] * f[c] * f[c] / 3.0;
+            let linear = self.b[c] * f[c];
+            e += quadratic - cubic - linear;
+            scale += quadratic.abs() + cubic.abs() + linear.abs();
         }
-        e
+        (e, scale)
     }
 
     /// Solve for the forces of the candidate pairs, starting from `cs.force` (warm start),
@@ -232,7 +238,10 @@ impl ForceSolver {
                 }
             }
             // Projected Armijo line search on E.
-            let e0 = self.energy(&f, &af);
+            let (e0, e_scale) = self.energy(&f, &af);
+            // Changes of E below its rounding error (many contacts near the solution) say
+            // nothing: the step is then taken whole, and the KKT residual judges it.
+            let e_noise = ENERGY_ROUNDING * e_scale;
             let mut alpha = 1.0;
             let mut accepted = false;
             for _ in 0..40 {
@@ -241,10 +250,10 @@ impl ForceSolver {
                 }
                 let mut trial_af = std::mem::take(&mut self.trial_af);
                 self.blocks.apply(cs, &self.trial, &mut trial_af);
-                let e1 = self.energy(&self.trial, &trial_af);
+                let (e1, _) = self.energy(&self.trial, &trial_af);
                 self.trial_af = trial_af;
                 let decrease: Real = (0..m).map(|c| self.s[c] * (self.trial[c] - f[c])).sum();
-                if e1 <= e0 + 1e-4 * decrease || (e1 - e0).abs() <= 1e-15 * e0.abs().max(1e-300) {
+                if e1 <= e0 + 1e-4 * decrease || (e1 - e0).abs() <= e_noise {
                     accepted = true;
                     break;
                 }
@@ -305,9 +314,9 @@ impl ForceSolver {
         if r_norm0 == 0.0 {
             return Ok(());
         }
-        // Inexact Newton: a relative CG accuracy of 1e-3 keeps the outer convergence fast,
-        // and nothing is gained below a tenth of the requested KKT tolerance.
-        let target = (r_norm0 * 1e-3).max(0.1 * settings.tolerance).max(1e-17);
+        let target = (r_norm0 * CG_FORCING)
+            .max(CG_FLOOR * settings.tolerance)
+            .max(1e-17);
         let mut hp = std::mem::take(&mut self.hp);
         let mut result = Ok(());
         for _ in 0..settings.max_cg {
@@ -379,6 +388,23 @@ impl ForceSolver {
         }
     }
 }
+
+/// Inexact Newton (Dembo, Eisenstat & Steihaug 1982): CG stops once its residual is below
+/// CG_FORCING times the Newton residual it started from, or CG_FLOOR times the KKT tolerance
+/// asked of the solve, whichever is larger. Only the path changes, not the answer (the outer
+/// loop stops on the KKT residual). Measured on the 100-bubble sweeps and 1000-bubble
+/// relaxations of BENCHMARKS.md ("Force-solve accuracy during FIRE"): 1e-2 and ½ take
+/// 6.5–6.9 products A·v per solve against 8.3–9.2 for the earlier 1e-3 and 1/10, with the
+/// same Newton iterations per solve (1.2–1.3); 1e-1 saves a few more products but costs
+/// 1.4–1.5 Newton iterations. (With FIRE's extrapolated warm start, 5.9–7.0.)
+const CG_FORCING: Real = 1e-2;
+const CG_FLOOR: Real = 0.5;
+
+/// Relative rounding error of E(F) summed over many contacts (√m ε for 10⁵ contacts is
+/// 3.5e-14). With the earlier 1e-15 |E| the line search of a cold solve of 75 000
+/// candidates to 1e-11 R0 halved the step down to nothing at a residual of 3.8e-9, where the
+/// true decrease of E is below its rounding, and stalled.
+const ENERGY_ROUNDING: Real = 1e-13;
 
 /// Bubbles per parallel task, and the smallest foam whose blocks are built and applied in
 /// parallel (below it, the cost of a rayon task exceeds the work). Each bubble's results are
