@@ -1,4 +1,5 @@
-//! Clean stops and resumes of `mwfoam sweep` and `mwfoam ensemble` (issue 5): a run stopped
+//! Clean stops and resumes of `mwfoam sweep`, `mwfoam ensemble` (issue 5) and `mwfoam relax`
+//! (which writes the state it reached, and continues from it when run on it): a run stopped
 //! by a real SIGINT or SIGTERM, or by `--max-walltime`, exits with its documented code
 //! (130, 143, 124) and one line saying what is finished and how to resume, and the same
 //! command run again finishes the job with results byte-identical to an uninterrupted run
@@ -516,5 +517,77 @@ fn help_says_what_a_signal_does_and_how_to_resume() {
         }
     }
     assert!(help(&["sweep", "--help"]).contains("byte for byte"));
-    assert!(help(&["relax", "--help"]).contains("SIGINT or SIGTERM ends it at once"));
+    assert!(help(&["relax", "--help"]).contains("writes the state it reached"));
+}
+
+#[test]
+fn a_relaxation_stopped_by_sigint_writes_the_state_it_reached_and_continues_from_it() {
+    let s = Scratch::new("relax-sigint");
+    let d = s.path("run");
+    std::fs::create_dir_all(&d).unwrap();
+    ok_in(
+        &d,
+        &[
+            "generate",
+            "--n",
+            "3000",
+            "--polydispersity",
+            "0.2",
+            "--phi",
+            "0.2",
+            "--seed",
+            "1",
+            "-o",
+            "start.xyz",
+        ],
+    );
+    // Compressed from 0.2 to 0.16 in one relaxation: about 4000 FIRE steps, seconds.
+    let child = Command::new(BIN)
+        .args([
+            "relax",
+            "start.xyz",
+            "--phi",
+            "0.16",
+            "--threads",
+            "1",
+            "-o",
+            "out.json",
+        ])
+        .current_dir(&d)
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn mwfoam");
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // SAFETY: kill(2) on our own child's pid.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let out = child.wait_with_output().unwrap();
+    let log = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(130), "{log}");
+    assert!(
+        log.contains("mwfoam: stopped by SIGINT: relax stopped after")
+            && log.contains("continues from it"),
+        "{log}"
+    );
+    let state = json(&d.join("out.json"));
+    assert_eq!(state["converged"], false, "{log}");
+    assert_eq!(state["stop"], "interrupted");
+    let done = state["iterations"].as_u64().unwrap();
+    assert!(done > 0, "{log}");
+    // The state reached is a start like any other.
+    let log = ok_in(
+        &d,
+        &[
+            "relax",
+            "out.json",
+            "--phi",
+            "0.16",
+            "--max-iterations",
+            "3",
+            "-o",
+            "more.json",
+        ],
+    );
+    let more = json(&d.join("more.json"));
+    assert_eq!(more["iterations"], 3, "{log}");
+    assert_eq!(more["stop"], "iteration_cap");
 }

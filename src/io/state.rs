@@ -17,7 +17,7 @@
 //! | `energy_per_bubble` | number | ε of eq. (18) per bubble ([`crate::analysis::energy_per_bubble`]) |
 //! | `converged` | bool or null | the solve converged; null if no solve was run |
 //! | `reason` | string | why the solve stopped; present exactly when `converged` is not true |
-//! | `stop` | string | machine-readable stop: `converged`, `iteration_cap`, `validity_exceeded`, `non_finite`, `diverged`, `conditions_failed`, `not_solved` |
+//! | `stop` | string | machine-readable stop: `converged`, `iteration_cap`, `validity_exceeded`, `non_finite`, `diverged`, `conditions_failed`, `interrupted`, `not_solved` |
 //! | `iterations` | integer | iterations of the solve (0 if none) |
 //! | `max_net_force` | number | largest net force \|eq. 13\| on a bubble (γ) |
 //! | `z`, `z_nonrattler`, `z_isostatic` | number | Z = 2M/N, Z without rattlers, Z_c = 4(1 − 1/N') |
@@ -70,7 +70,7 @@ use crate::contacts::ContactStore;
 use crate::equilibrium::Tolerances;
 use crate::foam::Foam;
 use crate::math::{IVec2, Real, Vec2};
-use crate::solver::{FireParams, PaperParams, Scheme, SolveReport, SolverParams, StopReason};
+use crate::solver::{FireParams, PaperParams, Scheme, SolveReport, SolverParams};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::Path;
 
@@ -315,17 +315,6 @@ pub struct StateRecord {
     pub command: Option<String>,
 }
 
-fn stop_code(s: &StopReason) -> &'static str {
-    match s {
-        StopReason::Converged => "converged",
-        StopReason::IterationCap => "iteration_cap",
-        StopReason::ValidityExceeded { .. } => "validity_exceeded",
-        StopReason::NonFinite { .. } => "non_finite",
-        StopReason::Diverged { .. } => "diverged",
-        StopReason::ConditionsFailed { .. } => "conditions_failed",
-    }
-}
-
 impl StateRecord {
     /// The record of `foam` (positions wrapped into the box on a copy), with the outcome of
     /// the solve that produced it (if any), the parameters, seed and command line.
@@ -374,11 +363,11 @@ impl StateRecord {
                 .fold(0.0, Real::max),
         };
         let (converged, reason, stop) = match report {
-            Some(r) if r.converged => (Some(true), None, Some(stop_code(&r.stop).to_string())),
+            Some(r) if r.converged => (Some(true), None, Some(r.stop.code().to_string())),
             Some(r) => (
                 Some(false),
                 Some(r.stop.to_string()),
-                Some(stop_code(&r.stop).to_string()),
+                Some(r.stop.code().to_string()),
             ),
             None => (
                 None,

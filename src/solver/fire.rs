@@ -4,7 +4,8 @@
 //! eq. (17) if d < R_i + R_j + B_i + B_j, with B_i = R_i G_MAX Σ_k F_ik / 2π the largest
 //! outward bulge of bubble i; (2) solves conditions (A)–(C) exactly for the forces of all
 //! candidates as a complementarity problem ([`super::forces`]): eq. (10) on every bubble and
-//! eq. (11) on every contact, F ≥ 0, and F = 0 exactly where the profiles do not overlap;
+//! eq. (11) on every contact, F ≥ 0, and F = 0 exactly where the profiles do not overlap,
+//! warm-started from the last step's forces extrapolated along their last change;
 //! (3) moves the centres by FIRE (Bitzek et al. 2006) with the net force of eq. (13) as the
 //! force, until the largest net force is below the tolerance (condition D).
 //!
@@ -28,7 +29,7 @@
 
 use super::forces::{ForceSolveFailure, ForceSolveSettings, ForceSolver};
 use super::newton::NewtonStep;
-use super::{SchemeOutcome, SolverParams, StopReason};
+use super::{Control, Progress, SchemeOutcome, SolverParams, StopReason};
 use crate::contacts::ContactStore;
 use crate::foam::Foam;
 use crate::grid::NeighbourList;
@@ -56,6 +57,11 @@ struct ForceState {
     settings: ForceSolveSettings,
     /// Error a kept g-matrix block may add to a residual (0: rebuild every block).
     block_budget: Real,
+    /// For each candidate of the last solved store: its force minus the warm-start force it
+    /// was matched to (its own force if new), the change of one step.
+    change: Vec<Real>,
+    /// Scratch: each candidate's index in `previous` (u32::MAX if new).
+    matched: Vec<u32>,
 }
 
 impl ForceState {
@@ -65,12 +71,24 @@ impl ForceState {
         pos: &[Vec2],
         previous: &ContactStore,
     ) -> Result<ContactStore, Box<(ContactStore, ForceSolveFailure)>> {
+        self.evaluate_predicted(pos, previous, None)
+    }
+
+    /// [`Self::evaluate`] with the warm start of a matched candidate extrapolated along
+    /// its last change: F = F_previous + scale · change (`trend` aligned with `previous`).
+    fn evaluate_predicted(
+        &mut self,
+        pos: &[Vec2],
+        previous: &ContactStore,
+        trend: Option<(&[Real], Real)>,
+    ) -> Result<ContactStore, Box<(ContactStore, ForceSolveFailure)>> {
         let n = pos.len();
         let mut bulge = bulges(previous, &self.radii, n);
         for _attempt in 0..8 {
             let margin = 2.0 * bulge.iter().copied().fold(0.0, Real::max) + CANDIDATE_SKIN;
             self.list.update(&self.bx, pos, &self.radii, margin);
             let mut cand = ContactStore::new();
+            self.matched.clear();
             let mut k = 0;
             for p in self.list.pairs() {
                 let (i, j) = (p.i as usize, p.j as usize);
@@ -87,8 +105,13 @@ impl ForceState {
                     k += 1;
                 }
                 let f = if k < previous.len() && key(previous, k) == pk {
-                    previous.force[k]
+                    self.matched.push(k as u32);
+                    match trend {
+                        Some((change, scale)) => (previous.force[k] + scale * change[k]).max(0.0),
+                        None => previous.force[k],
+                    }
                 } else {
+                    self.matched.push(u32::MAX);
                     0.0
                 };
                 cand.push(p.i, p.j, p.shift, f);
@@ -107,6 +130,15 @@ impl ForceState {
                 .zip(&bulge)
                 .all(|(new, old)| *new <= *old + 0.5 * CANDIDATE_SKIN)
             {
+                self.change.clear();
+                self.change
+                    .extend(self.matched.iter().zip(&cand.force).map(|(&k, f)| {
+                        if k == u32::MAX {
+                            *f
+                        } else {
+                            f - previous.force[k as usize]
+                        }
+                    }));
                 return Ok(cand);
             }
             bulge = new_bulge
@@ -342,7 +374,12 @@ impl NewtonDriver {
     }
 }
 
-pub(crate) fn relax(foam: &mut Foam, params: &SolverParams, newton: bool) -> SchemeOutcome {
+pub(crate) fn relax(
+    foam: &mut Foam,
+    params: &SolverParams,
+    newton: bool,
+    observe: &mut dyn FnMut(&Progress) -> Control,
+) -> SchemeOutcome {
     let n = foam.len();
     let fp = params.fire;
     let mut state = ForceState {
@@ -352,6 +389,8 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams, newton: bool) -> Sch
         solver: ForceSolver::new(),
         settings: ForceSolveSettings::default(),
         block_budget: 0.0,
+        change: Vec::new(),
+        matched: Vec::new(),
     };
     // The force solve is exact to this KKT residual (length units) wherever the state is
     // judged; while FIRE is far from equilibrium a looser, force-proportional one suffices.
@@ -382,6 +421,8 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams, newton: bool) -> Sch
     let mut alpha = fp.alpha_start;
     let mut positive_steps = 0usize;
     let mut trial = pos.clone();
+    let mut trend: Vec<Real> = Vec::new();
+    let mut dt_last = dt;
     let mut failures_in_a_row = 0usize;
     let mut last_failure: Option<Box<(ContactStore, ForceSolveFailure)>> = None;
     let mut newton = newton.then(|| NewtonDriver {
@@ -396,6 +437,14 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams, newton: bool) -> Sch
             outcome.stop = StopReason::NonFinite {
                 what: "net force".into(),
             };
+            break;
+        }
+        let progress = Progress {
+            iterations: outcome.iterations,
+            max_net_force: fmax,
+        };
+        if observe(&progress) == Control::Stop {
+            outcome.stop = StopReason::Interrupted;
             break;
         }
         let (sum, count) = cand
@@ -413,6 +462,7 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams, newton: bool) -> Sch
                 match state.evaluate(&pos, &cand) {
                     Ok(next) => {
                         cand = next;
+                        trend.clear();
                         continue;
                     }
                     Err(failed) => {
@@ -443,6 +493,7 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams, newton: bool) -> Sch
                 if result.is_ok() {
                     outcome.contact_changes += active_changes(&before, &cand);
                     velocity.fill(Vec2::ZERO);
+                    trend.clear();
                     continue;
                 }
             }
@@ -470,6 +521,7 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams, newton: bool) -> Sch
             dt *= fp.f_dec;
             alpha = fp.alpha_start;
             velocity.fill(Vec2::ZERO);
+            trend.clear();
         }
         for ((t, p), (v, f)) in trial
             .iter_mut()
@@ -479,10 +531,15 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams, newton: bool) -> Sch
             *v += dt * *f;
             *t = *p + dt * *v;
         }
-        match state.evaluate(&trial, &cand) {
+        // Warm start along the last step's change of every force, scaled to this step's dt
+        // (cleared wherever the motion restarts or the forces were solved otherwise).
+        let predictor = (trend.len() == cand.len()).then(|| (&trend[..], dt / dt_last));
+        match state.evaluate_predicted(&trial, &cand, predictor) {
             Ok(next) => {
                 outcome.contact_changes += active_changes(&cand, &next);
                 cand = next;
+                std::mem::swap(&mut trend, &mut state.change);
+                dt_last = dt;
                 std::mem::swap(&mut pos, &mut trial);
                 failures_in_a_row = 0;
             }
@@ -491,6 +548,7 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams, newton: bool) -> Sch
                 failures_in_a_row += 1;
                 last_failure = Some(failed);
                 velocity.fill(Vec2::ZERO);
+                trend.clear();
                 dt *= 0.5;
                 positive_steps = 0;
                 alpha = fp.alpha_start;

@@ -180,6 +180,24 @@ pub enum StopReason {
     /// The scheme's own stopping test passed but another equilibrium condition fails
     /// (for the paper's scheme: eq. 10 or 11 residuals, overlaps).
     ConditionsFailed { which: String },
+    /// The observer of [`relax_observed`] asked to stop; the foam holds the last iterate,
+    /// from which a new relaxation continues.
+    Interrupted,
+}
+
+impl StopReason {
+    /// The machine-readable code of the reason (the `stop` of a state file).
+    pub fn code(&self) -> &'static str {
+        match self {
+            StopReason::Converged => "converged",
+            StopReason::IterationCap => "iteration_cap",
+            StopReason::ValidityExceeded { .. } => "validity_exceeded",
+            StopReason::NonFinite { .. } => "non_finite",
+            StopReason::Diverged { .. } => "diverged",
+            StopReason::ConditionsFailed { .. } => "conditions_failed",
+            StopReason::Interrupted => "interrupted",
+        }
+    }
 }
 
 impl fmt::Display for StopReason {
@@ -204,6 +222,7 @@ impl fmt::Display for StopReason {
             StopReason::ConditionsFailed { which } => {
                 write!(f, "net force converged but {which}")
             }
+            StopReason::Interrupted => write!(f, "interrupted"),
         }
     }
 }
@@ -233,14 +252,43 @@ pub struct SolveReport {
     pub failed_condition: Option<String>,
 }
 
+/// Where a relaxation stands, shown to the observer of [`relax_observed`] once per
+/// iteration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Iterations so far (FIRE steps, or paper iterations).
+    pub iterations: usize,
+    /// Largest net force |eq. 13| of the current iterate (γ).
+    pub max_net_force: Real,
+}
+
+/// The observer's answer: go on, or stop with [`StopReason::Interrupted`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Control {
+    Continue,
+    Stop,
+}
+
 /// Relax `foam` towards equilibrium with `params`. The foam is updated in place; on failure
 /// it holds the last good state, and the report says why it stopped.
 pub fn relax(foam: &mut Foam, params: &SolverParams) -> SolveReport {
+    relax_observed(foam, params, &mut |_| Control::Continue)
+}
+
+/// [`relax`], calling `observe` once per iteration with the progress so far: for progress
+/// reports, and to stop a long relaxation cleanly (the report then says
+/// [`StopReason::Interrupted`], and the foam holds the iterate reached, with its conditions
+/// checked like any other). The observer cannot change the result otherwise.
+pub fn relax_observed(
+    foam: &mut Foam,
+    params: &SolverParams,
+    observe: &mut dyn FnMut(&Progress) -> Control,
+) -> SolveReport {
     sanitise_starting_forces(foam);
     let start = contact_keys(foam);
     let mut outcome = match params.scheme {
         Scheme::Fire | Scheme::Newton => in_cell_order(foam, |work| {
-            fire::relax(work, params, params.scheme == Scheme::Newton)
+            fire::relax(work, params, params.scheme == Scheme::Newton, observe)
         }),
         Scheme::Paper => paper::relax(foam, params),
     };

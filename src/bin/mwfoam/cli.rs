@@ -35,12 +35,16 @@ the old one or the new one, never half written). On an error the exit code is no
 one line naming the problem.
 
 Interrupting: `sweep`, `ensemble` and `demo` stop cleanly on SIGINT (Ctrl-C) or SIGTERM and
-at their --max-walltime: the step in progress finishes (an ensemble member in progress is
-abandoned), no new work starts, stderr says what is finished and how to resume, and the exit
-code is 130 (SIGINT), 143 (SIGTERM) or 124 (--max-walltime). A second signal ends the process
-at once. Rerunning the same command into the same -o DIR resumes where it stopped, to results
-byte-identical to an uninterrupted run (except wall-time columns). `relax` is a single solve:
-a signal ends it at once and writes nothing.";
+at their --max-walltime: the relaxation in progress stops at its next iteration and its step
+is abandoned (an ensemble member in progress too), no new work starts, stderr says what is
+finished and how to resume, and the exit code is 130 (SIGINT), 143 (SIGTERM) or 124
+(--max-walltime). A second signal ends the process at once. Rerunning the same command into
+the same -o DIR resumes where it stopped, to results byte-identical to an uninterrupted run
+(except wall-time columns). `relax` stops the same way and writes the state it reached
+(converged = false, stop = interrupted), from which a new `relax` continues.
+
+Progress: `relax` and `sweep` print a line to stderr every 15 s of a long relaxation
+(iterations so far and the largest net force against the tolerance).";
 
 #[derive(Debug, Parser)]
 #[command(
@@ -242,7 +246,10 @@ be read back by relax and sweep.
 
 Not converging is a result, not an error: the file says why (reason), and the exit code is 0.
 Bad input exits with 1 and one line naming the file, line and value. The relaxation is one
-solve: SIGINT or SIGTERM ends it at once and no output is written (nothing to resume).
+solve: on SIGINT or SIGTERM it stops at the next iteration and writes the state it reached
+(converged = false, stop = interrupted, exit code 130 or 143); relaxing that file again
+continues from it. A second signal ends the process at once. Every 15 s of a long
+relaxation a progress line goes to stderr.
 
 {UNITS}
 
@@ -279,12 +286,13 @@ Writes into DIR (created if needed), each file atomically:
                        step, so it is always complete on disk)
   state_<phi>.json     the JSON state of every step (phi with 4 decimals)
   sweep.json           the settings, input fingerprint, seed and command line of the run
-Progress: one line per step on stderr. A step that does not converge is recorded (converged =
+Progress: one line per step on stderr, and every 15 s within a long step. A step that does not converge is recorded (converged =
 false, stop, reason) and the sweep goes on from the state it reached. Every step starts
 from the state exactly as written in its state_<phi>.json.
 
-Interrupting and resuming: on SIGINT (Ctrl-C), SIGTERM or at --max-walltime the step in
-progress finishes and is written, no new step starts, stderr names the last finished φ and
+Interrupting and resuming: on SIGINT (Ctrl-C), SIGTERM or at --max-walltime the relaxation
+in progress stops at its next iteration and its step is abandoned (not written; a rerun
+redoes it from the last finished state), no new step starts, stderr names the last finished φ and
 the command to resume, and the exit code is 130 (SIGINT), 143 (SIGTERM) or 124
 (--max-walltime); a second signal ends the process at once (files already written stay
 whole). A step is finished when its row is in sweep.csv (its state is written before the

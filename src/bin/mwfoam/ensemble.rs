@@ -284,6 +284,7 @@ pub fn run_member(
         seed: Some(seed),
         command: command.clone(),
         stop: Some(stop),
+        progress: false,
     };
     let compress = sweep::sweep(&mut foam, &st.compress, params, &out, |_, _| {
         on_step();

@@ -2,7 +2,7 @@
 
 use crate::analyse::write_plot;
 use crate::cli::{HexagonalArgs, RenderArgs, TwoBubbleArgs};
-use crate::sweep::{read_input, solver_params, stop_code, Input};
+use crate::sweep::{read_input, solver_params, Input};
 use crate::util::{ensure_dir, thread_pool, CliError};
 use mwfoam::analysis::energy_per_bubble;
 use mwfoam::generate::hexagonal;
@@ -121,7 +121,7 @@ pub fn run_hexagonal(a: &HexagonalArgs) -> Result<(), CliError> {
             dphi,
             phi,
             converged: r.converged,
-            stop: stop_code(&r.stop).to_string(),
+            stop: r.stop.code().to_string(),
             f_mean,
             f_spread,
             eps: energy_per_bubble(&foam),

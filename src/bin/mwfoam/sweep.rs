@@ -2,7 +2,8 @@
 //!
 //! A sweep writes each step's state, then its row of sweep.csv (the row marks the step
 //! finished), and goes on from the state as written. On SIGINT, SIGTERM or `--max-walltime`
-//! ([`Stop`]) it starts no new step; a rerun with the same settings ([`sweep_resume_point`])
+//! ([`Stop`]) it stops the relaxation in progress at its next iteration ([`Watch`]),
+//! abandons that step and starts no new one; a rerun with the same settings ([`sweep_resume_point`])
 //! skips the finished rows and restarts from the last finished state, so it computes exactly
 //! what the uninterrupted sweep would have.
 
@@ -15,9 +16,51 @@ use crate::util::{
 use mwfoam::analysis::{self, Coordination};
 use mwfoam::foam::Foam;
 use mwfoam::io::{self, fmt_real, CsvTable, ParamsRecord, StateRecord};
-use mwfoam::solver::{self, SolveReport, SolverParams};
+use mwfoam::solver::{self, Control, Progress, SolveReport, SolverParams, StopReason};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// Seconds between two progress lines of one long relaxation (the first after as long).
+const PROGRESS_EVERY_S: f64 = 15.0;
+
+/// Watches one relaxation: stops it as soon as `stop` fires, and, if `label` is given,
+/// prints a progress line to stderr every [`PROGRESS_EVERY_S`] seconds while it runs.
+pub struct Watch<'a> {
+    label: Option<String>,
+    stop: Option<&'a Stop>,
+    start: Instant,
+    next_line_s: f64,
+    tolerance: f64,
+}
+
+impl<'a> Watch<'a> {
+    pub fn new(label: Option<String>, stop: Option<&'a Stop>, params: &SolverParams) -> Self {
+        Self {
+            label,
+            stop,
+            start: Instant::now(),
+            next_line_s: PROGRESS_EVERY_S,
+            tolerance: params.tolerances.net_force,
+        }
+    }
+
+    fn observe(&mut self, p: &Progress) -> Control {
+        if self.stop.and_then(Stop::cause).is_some() {
+            return Control::Stop;
+        }
+        if let Some(label) = &self.label {
+            let t = self.start.elapsed().as_secs_f64();
+            if t >= self.next_line_s {
+                self.next_line_s = t + PROGRESS_EVERY_S;
+                eprintln!(
+                    "{label}: {} iterations, max net force {:.3e} γ (tolerance {:.1e}), {t:.0} s",
+                    p.iterations, p.max_net_force, self.tolerance
+                );
+            }
+        }
+        Control::Continue
+    }
+}
 
 /// The columns of `sweep.csv`: the contract's eleven first, then extras.
 pub const SWEEP_COLUMNS: [&str; 15] = [
@@ -108,11 +151,16 @@ pub struct Step {
 }
 
 impl Step {
-    /// Set φ, relax, measure.
-    pub fn run(foam: &mut Foam, phi: f64, params: &SolverParams) -> Result<Self, CliError> {
+    /// Set φ, relax (watched by `watch`), measure.
+    pub fn run(
+        foam: &mut Foam,
+        phi: f64,
+        params: &SolverParams,
+        watch: &mut Watch,
+    ) -> Result<Self, CliError> {
         let t = Instant::now();
         set_phi(foam, phi)?;
-        let report = solver::relax(foam, params);
+        let report = solver::relax_observed(foam, params, &mut |p| watch.observe(p));
         let wall_s = t.elapsed().as_secs_f64();
         Ok(Self {
             phi,
@@ -142,7 +190,7 @@ impl Step {
             format!("{:.4}", self.wall_s),
             fmt_real(c.z_isostatic),
             (self.n_bubbles - c.nonrattlers).to_string(),
-            stop_code(&r.stop).to_string(),
+            r.stop.code().to_string(),
             if r.converged {
                 String::new()
             } else {
@@ -157,25 +205,12 @@ impl Step {
         let status = if r.converged {
             "converged".to_string()
         } else {
-            format!("NOT converged ({})", stop_code(&r.stop))
+            format!("NOT converged ({})", r.stop.code())
         };
         format!(
             "φ = {:.4}  {status}  iterations {}  ε = {:.4e}  Z = {:.3}  max net force {:.2e}  {:.2} s",
             self.phi, r.iterations, self.energy, self.coord.z, r.max_net_force, self.wall_s
         )
-    }
-}
-
-/// The machine-readable stop code (as in the state file's `stop`).
-pub fn stop_code(s: &solver::StopReason) -> &'static str {
-    use solver::StopReason::*;
-    match s {
-        Converged => "converged",
-        IterationCap => "iteration_cap",
-        ValidityExceeded { .. } => "validity_exceeded",
-        NonFinite { .. } => "non_finite",
-        Diverged { .. } => "diverged",
-        ConditionsFailed { .. } => "conditions_failed",
     }
 }
 
@@ -214,8 +249,11 @@ pub struct SweepOutput<'a> {
     pub states_dir: Option<&'a Path>,
     pub seed: Option<u64>,
     pub command: String,
-    /// Checked before every step: when it fires, no new step starts.
+    /// Checked before every step and during it: when it fires, no new step starts and the
+    /// step in progress is abandoned (not written: a resumed sweep redoes it).
     pub stop: Option<&'a Stop>,
+    /// Print progress lines of a long step to stderr (`sweep`, not the ensemble's members).
+    pub progress: bool,
 }
 
 /// Relax `foam` at every φ of `phis` in turn: each step starts from the previous
@@ -245,7 +283,18 @@ pub fn sweep(
                 message: String::new(),
             });
         }
-        let step = Step::run(foam, phi, params)?;
+        let label = out.progress.then(|| format!("sweep: φ = {phi:.4}"));
+        let step = Step::run(foam, phi, params, &mut Watch::new(label, out.stop, params))?;
+        if step.report.stop == StopReason::Interrupted {
+            let cause = out
+                .stop
+                .and_then(Stop::cause)
+                .expect("only a stop interrupts");
+            return Err(CliError::Stopped {
+                cause,
+                message: String::new(),
+            });
+        }
         if let Some(dir) = out.states_dir {
             let rec = StateRecord::new(
                 foam,
@@ -430,11 +479,13 @@ pub fn write_json(path: &Path, v: &serde_json::Value) -> Result<(), CliError> {
 }
 
 pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
+    let stop = Stop::install(None)?;
     let pool = thread_pool(a.solve.threads)?;
     let Input { mut foam, seed } = read_input(&a.input)?;
     let params = solver_params(&a.solve);
+    let mut watch = Watch::new(Some("relax".into()), Some(&stop), &params);
     let step = pool
-        .install(|| Step::run(&mut foam, a.phi, &params))
+        .install(|| Step::run(&mut foam, a.phi, &params, &mut watch))
         .map_err(|e| e.in_file(&a.input.input))?;
     let rec = StateRecord::new(
         &foam,
@@ -445,6 +496,22 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
     );
     io::write_state(&a.output, &rec)?;
     let r = &step.report;
+    if r.stop == StopReason::Interrupted {
+        let cause = stop.cause().expect("only a stop interrupts");
+        return Err(CliError::Stopped {
+            cause,
+            message: format!(
+                "relax stopped after {} iterations (max net force {:.3e} γ); the state reached \
+                 is in {} (converged = false, stop = interrupted); `mwfoam relax {} --phi {} \
+                 -o …` continues from it",
+                r.iterations,
+                r.max_net_force,
+                a.output.display(),
+                a.output.display(),
+                a.phi
+            ),
+        });
+    }
     let status = if r.converged {
         "converged".to_string()
     } else {
@@ -527,6 +594,7 @@ pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
         seed,
         command,
         stop: Some(&stop),
+        progress: true,
     };
     let t = Instant::now();
     let mut finished = done;
