@@ -255,6 +255,25 @@ fn generate_then_relax_writes_the_contract_keys() {
 }
 
 #[test]
+fn a_compression_beyond_the_validity_limit_is_reported_with_the_sweep_that_does_it() {
+    let dir = Scratch::new("relax-too-far");
+    let start = generate(&dir, 500, 0.2, 1);
+    let out = dir.path("relaxed.json");
+    // 0.2 → 0.14 in one affine step overlaps some pairs beyond eq. (10): a result, exit 0.
+    let log = ok(&["relax", s(&start), "--phi", "0.14", "-o", s(&out)]);
+    assert!(
+        log.contains("NOT converged (Morse-Witten validity exceeded"),
+        "{log}"
+    );
+    assert!(
+        log.contains("Compress in steps instead: `mwfoam sweep ")
+            && log.contains("--from 0.19 --to 0.14 --step 0.01"),
+        "{log}"
+    );
+    assert_eq!(json(&out)["stop"], "validity_exceeded");
+}
+
+#[test]
 fn plain_text_input_with_box_relaxes() {
     let dir = Scratch::new("text");
     // Four bubbles on a square lattice of spacing 2.5 in a 5 × 5 box (φ ≈ 0.497).

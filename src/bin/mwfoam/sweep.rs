@@ -482,6 +482,7 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
     let stop = Stop::install(None)?;
     let pool = thread_pool(a.solve.threads)?;
     let Input { mut foam, seed } = read_input(&a.input)?;
+    let phi_start = foam.liquid_fraction();
     let params = solver_params(&a.solve);
     let mut watch = Watch::new(Some("relax".into()), Some(&stop), &params);
     let step = pool
@@ -530,8 +531,24 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
         a.phi,
         a.output.display()
     );
+    if matches!(r.stop, StopReason::ValidityExceeded { .. }) && phi_start - a.phi > SWEEP_HINT_DPHI
+    {
+        eprintln!(
+            "relax: the start is at φ = {phi_start:.4}; compressed to {} in one affine step, \
+             overlaps beyond what eq. (10) allows remain. Compress in steps instead: `mwfoam \
+             sweep {} --from {:.2} --to {} --step 0.01 -o DIR`",
+            a.phi,
+            a.input.input.display(),
+            phi_start - 0.01,
+            a.phi
+        );
+    }
     Ok(())
 }
+
+/// A relaxation that fails the validity limit after a compression by more than this gets a
+/// hint to compress in steps (a sweep).
+const SWEEP_HINT_DPHI: f64 = 0.015;
 
 pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
     let stop = Stop::install(a.stop.max_walltime)?;
