@@ -74,14 +74,21 @@ pub struct ForceSolver {
     // scratch
     af: Vec<Real>,
     s: Vec<Real>,
-    step: Vec<Real>,
+    cg: Vec<CgEntry>,
     free: Vec<bool>,
-    r: Vec<Real>,
-    z: Vec<Real>,
     p: Vec<Real>,
     hp: Vec<Real>,
     trial: Vec<Real>,
     trial_af: Vec<Real>,
+}
+
+/// A contact's vectors of the CG iteration (the step d, the residual r and the
+/// preconditioned residual z), side by side so that each element-wise loop writes one array.
+#[derive(Debug, Clone, Copy, Default)]
+struct CgEntry {
+    step: Real,
+    r: Real,
+    z: Real,
 }
 
 /// Settings of the force solve.
@@ -139,9 +146,6 @@ impl ForceSolver {
         for v in [
             &mut self.af,
             &mut self.s,
-            &mut self.step,
-            &mut self.r,
-            &mut self.z,
             &mut self.p,
             &mut self.hp,
             &mut self.trial,
@@ -152,6 +156,8 @@ impl ForceSolver {
         }
         self.free.clear();
         self.free.resize(m, true);
+        self.cg.clear();
+        self.cg.resize(m, CgEntry::default());
     }
 
     /// Bubbles whose block the last prepare computed; the others kept theirs.
@@ -161,16 +167,24 @@ impl ForceSolver {
 
     /// E(F) of the module docs, and the sum of the magnitudes of its terms (the scale of
     /// its rounding error).
-    fn energy(&self, f: &[Real], af: &[Real]) -> (Real, Real) {
-        let (mut e, mut scale) = (0.0, 0.0);
-        for c in 0..f.len() {
-            let quadratic = 0.5 * f[c] * af[c];
-            let cubic = self.q[c] * f[c] * f[c] * f[c] / 3.0;
-            let linear = self.b[c] * f[c];
-            e += quadratic - cubic - linear;
-            scale += quadratic.abs() + cubic.abs() + linear.abs();
-        }
-        (e, scale)
+    fn energy(&self, f: &[Real], af: &[Real], par: bool) -> (Real, Real) {
+        let (q, b) = (&self.q, &self.b);
+        reduce_ranges(
+            par,
+            f.len(),
+            |range| {
+                let (mut e, mut scale) = (0.0, 0.0);
+                for c in range {
+                    let quadratic = 0.5 * f[c] * af[c];
+                    let cubic = q[c] * f[c] * f[c] * f[c] / 3.0;
+                    let linear = b[c] * f[c];
+                    e += quadratic - cubic - linear;
+                    scale += quadratic.abs() + cubic.abs() + linear.abs();
+                }
+                (e, scale)
+            },
+            |x, y| (x.0 + y.0, x.1 + y.1),
+        )
     }
 
     /// Solve for the forces of the candidate pairs, starting from `cs.force` (warm start),
@@ -181,6 +195,7 @@ impl ForceSolver {
         settings: &ForceSolveSettings,
     ) -> Result<ForceSolveStats, ForceSolveFailure> {
         let m = cs.len();
+        let par = cs.n_bubbles_indexed() >= PARALLEL_MIN_BUBBLES;
         let mut f: Vec<Real> = std::mem::take(&mut cs.force);
         for x in f.iter_mut() {
             *x = x.max(0.0);
@@ -192,20 +207,33 @@ impl ForceSolver {
         // of the line search.
         self.blocks.apply(cs, &f, &mut af);
         let result = loop {
-            let mut kkt: Real = 0.0;
-            let mut proj_norm: Real = 0.0;
-            for c in 0..m {
-                let s = af[c] - self.q[c] * f[c] * f[c] - self.b[c];
-                if !s.is_finite() {
-                    break;
-                }
-                self.s[c] = s;
-                let viol = if f[c] > 0.0 { s.abs() } else { (-s).max(0.0) };
-                kkt = kkt.max(viol);
-                proj_norm = proj_norm.max((f[c] - (f[c] - s).max(0.0)).abs());
-            }
-            if let Some(c) = (0..m).find(|&c| !self.s[c].is_finite() || !f[c].is_finite()) {
-                break Err(ForceSolveFailure::NonFinite { contact: c });
+            let (q, b) = (&self.q, &self.b);
+            let (kkt, proj_norm, non_finite) = reduce_runs(
+                par,
+                &mut self.s,
+                |first, run| {
+                    let (mut kkt, mut proj_norm, mut non_finite): (Real, Real, usize) =
+                        (0.0, 0.0, NONE_INDEX);
+                    for (k, s_c) in run.iter_mut().enumerate() {
+                        let c = first + k;
+                        let s = af[c] - q[c] * f[c] * f[c] - b[c];
+                        *s_c = s;
+                        if !(s.is_finite() && f[c].is_finite()) {
+                            non_finite = non_finite.min(c);
+                            continue;
+                        }
+                        let viol = if f[c] > 0.0 { s.abs() } else { (-s).max(0.0) };
+                        kkt = kkt.max(viol);
+                        proj_norm = proj_norm.max((f[c] - (f[c] - s).max(0.0)).abs());
+                    }
+                    (kkt, proj_norm, non_finite)
+                },
+                |x, y| (x.0.max(y.0), x.1.max(y.1), x.2.min(y.2)),
+            );
+            if non_finite != NONE_INDEX {
+                break Err(ForceSolveFailure::NonFinite {
+                    contact: non_finite,
+                });
             }
             stats.residual = kkt;
             if kkt <= settings.tolerance {
@@ -220,39 +248,66 @@ impl ForceSolver {
             stats.newton_iterations += 1;
             // ε-binding set: forces at (or within ε of) zero that the gradient pushes down.
             let eps = proj_norm.min(1e-3);
-            for c in 0..m {
-                self.free[c] = !(f[c] <= eps && self.s[c] > 0.0);
-            }
-            let newton_ok = self.newton_direction(cs, &f, settings, &mut stats);
+            let s = &self.s;
+            reduce_runs(
+                par,
+                &mut self.free,
+                |first, run| {
+                    for (k, free) in run.iter_mut().enumerate() {
+                        let c = first + k;
+                        *free = !(f[c] <= eps && s[c] > 0.0);
+                    }
+                },
+                |(), ()| (),
+            );
+            let newton_ok = self.newton_direction(cs, &f, settings, &mut stats, par);
+            // Negative curvature: fall back to a scaled projected-gradient step everywhere;
+            // otherwise on the binding set.
+            let everywhere = newton_ok.is_err();
             if let Err(c) = newton_ok {
                 suspect = Some(c);
-                // Negative curvature: fall back to a scaled projected-gradient step.
-                for c in 0..m {
-                    self.step[c] = -self.s[c] / self.diag_a[c];
-                }
-            } else {
-                for c in 0..m {
-                    if !self.free[c] {
-                        self.step[c] = -self.s[c] / self.diag_a[c];
-                    }
-                }
             }
+            let (s, diag_a, free) = (&self.s, &self.diag_a, &self.free);
+            reduce_runs(
+                par,
+                &mut self.cg,
+                |first, run| {
+                    for (k, e) in run.iter_mut().enumerate() {
+                        let c = first + k;
+                        if everywhere || !free[c] {
+                            e.step = -s[c] / diag_a[c];
+                        }
+                    }
+                },
+                |(), ()| (),
+            );
             // Projected Armijo line search on E.
-            let (e0, e_scale) = self.energy(&f, &af);
+            let (e0, e_scale) = self.energy(&f, &af, par);
             // Changes of E below its rounding error (many contacts near the solution) say
             // nothing: the step is then taken whole, and the KKT residual judges it.
             let e_noise = ENERGY_ROUNDING * e_scale;
             let mut alpha = 1.0;
             let mut accepted = false;
             for _ in 0..40 {
-                for c in 0..m {
-                    self.trial[c] = (f[c] + alpha * self.step[c]).max(0.0);
-                }
+                let (cg, s) = (&self.cg, &self.s);
+                let decrease = reduce_runs(
+                    par,
+                    &mut self.trial,
+                    |first, run| {
+                        let mut decrease = 0.0;
+                        for (k, t) in run.iter_mut().enumerate() {
+                            let c = first + k;
+                            *t = (f[c] + alpha * cg[c].step).max(0.0);
+                            decrease += s[c] * (*t - f[c]);
+                        }
+                        decrease
+                    },
+                    |x, y| x + y,
+                );
                 let mut trial_af = std::mem::take(&mut self.trial_af);
                 self.blocks.apply(cs, &self.trial, &mut trial_af);
-                let (e1, _) = self.energy(&self.trial, &trial_af);
+                let (e1, _) = self.energy(&self.trial, &trial_af, par);
                 self.trial_af = trial_af;
-                let decrease: Real = (0..m).map(|c| self.s[c] * (self.trial[c] - f[c])).sum();
                 if e1 <= e0 + 1e-4 * decrease || (e1 - e0).abs() <= e_noise {
                     accepted = true;
                     break;
@@ -269,8 +324,20 @@ impl ForceSolver {
             // The line search's last A·trial is A·F for the next iteration.
             std::mem::swap(&mut af, &mut self.trial_af);
             // Past the single-contact turning point on some contact: no solution (eq. 7).
-            if let Some(c) = (0..m).find(|&c| 2.0 * self.q[c] * f[c] >= self.diag_a[c]) {
-                break Err(ForceSolveFailure::ValidityExceeded { contact: c });
+            let (q, diag_a) = (&self.q, &self.diag_a);
+            let beyond = reduce_ranges(
+                par,
+                m,
+                |range| {
+                    range
+                        .into_iter()
+                        .find(|&c| 2.0 * q[c] * f[c] >= diag_a[c])
+                        .unwrap_or(NONE_INDEX)
+                },
+                usize::min,
+            );
+            if beyond != NONE_INDEX {
+                break Err(ForceSolveFailure::ValidityExceeded { contact: beyond });
             }
         };
         self.af = af;
@@ -290,27 +357,50 @@ impl ForceSolver {
         f: &[Real],
         settings: &ForceSolveSettings,
         stats: &mut ForceSolveStats,
+        par: bool,
     ) -> Result<(), usize> {
         let m = f.len();
-        let mut rz = 0.0;
-        let mut r_norm0: Real = 0.0;
-        for c in 0..m {
-            self.step[c] = 0.0;
-            if self.free[c] {
-                let h = self.diag_a[c] - 2.0 * self.q[c] * f[c];
-                if h <= 0.0 {
-                    return Err(c);
+        let (s, q, diag_a, free) = (&self.s, &self.q, &self.diag_a, &self.free);
+        let hessian_diagonal = |c: usize| diag_a[c] - 2.0 * q[c] * f[c];
+        let (mut rz, r_norm0, not_positive) = reduce_runs(
+            par,
+            &mut self.cg,
+            |first, run| {
+                let (mut rz, mut r_norm0, mut not_positive): (Real, Real, usize) =
+                    (0.0, 0.0, NONE_INDEX);
+                for (k, e) in run.iter_mut().enumerate() {
+                    let c = first + k;
+                    *e = CgEntry::default();
+                    if free[c] {
+                        let h = hessian_diagonal(c);
+                        if h <= 0.0 {
+                            not_positive = not_positive.min(c);
+                            continue;
+                        }
+                        e.r = -s[c];
+                        e.z = e.r / h;
+                        rz += e.r * e.z;
+                        r_norm0 = r_norm0.max(e.r.abs());
+                    }
                 }
-                self.r[c] = -self.s[c];
-                self.z[c] = self.r[c] / h;
-                rz += self.r[c] * self.z[c];
-                r_norm0 = r_norm0.max(self.r[c].abs());
-            } else {
-                self.r[c] = 0.0;
-                self.z[c] = 0.0;
-            }
-            self.p[c] = self.z[c];
+                (rz, r_norm0, not_positive)
+            },
+            |x, y| (x.0 + y.0, x.1.max(y.1), x.2.min(y.2)),
+        );
+        if not_positive != NONE_INDEX {
+            return Err(not_positive);
         }
+        let cg = &self.cg;
+        reduce_runs(
+            par,
+            &mut self.p,
+            |first, run| {
+                for (k, p) in run.iter_mut().enumerate() {
+                    *p = cg[first + k].z;
+                }
+            },
+            |(), ()| (),
+        );
         if r_norm0 == 0.0 {
             return Ok(());
         }
@@ -322,43 +412,70 @@ impl ForceSolver {
         for _ in 0..settings.max_cg {
             stats.cg_iterations += 1;
             self.blocks.apply(cs, &self.p, &mut hp);
-            let mut php = 0.0;
-            for c in 0..m {
-                if self.free[c] {
-                    hp[c] -= 2.0 * self.q[c] * f[c] * self.p[c];
-                    php += self.p[c] * hp[c];
-                } else {
-                    hp[c] = 0.0;
-                }
-            }
+            let (p, q, free) = (&self.p, &self.q, &self.free);
+            let php = reduce_runs(
+                par,
+                &mut hp,
+                |first, run| {
+                    let mut php = 0.0;
+                    for (k, hp) in run.iter_mut().enumerate() {
+                        let c = first + k;
+                        if free[c] {
+                            *hp -= 2.0 * q[c] * f[c] * p[c];
+                            php += p[c] * *hp;
+                        } else {
+                            *hp = 0.0;
+                        }
+                    }
+                    php
+                },
+                |x, y| x + y,
+            );
             if php <= 0.0 {
                 let worst = (0..m)
-                    .max_by(|&a, &b| self.p[a].abs().total_cmp(&self.p[b].abs()))
+                    .max_by(|&a, &b| p[a].abs().total_cmp(&p[b].abs()))
                     .unwrap_or(0);
                 result = Err(worst);
                 break;
             }
             let alpha = rz / php;
-            let mut rz_new = 0.0;
-            let mut r_max: Real = 0.0;
-            for c in 0..m {
-                if self.free[c] {
-                    self.step[c] += alpha * self.p[c];
-                    self.r[c] -= alpha * hp[c];
-                    let h = self.diag_a[c] - 2.0 * self.q[c] * f[c];
-                    self.z[c] = self.r[c] / h;
-                    rz_new += self.r[c] * self.z[c];
-                    r_max = r_max.max(self.r[c].abs());
-                }
-            }
+            let (diag_a, hp_ref) = (&self.diag_a, &hp);
+            let hessian_diagonal = |c: usize| diag_a[c] - 2.0 * q[c] * f[c];
+            let (rz_new, r_max) = reduce_runs(
+                par,
+                &mut self.cg,
+                |first, run| {
+                    let (mut rz_new, mut r_max): (Real, Real) = (0.0, 0.0);
+                    for (k, e) in run.iter_mut().enumerate() {
+                        let c = first + k;
+                        if free[c] {
+                            e.step += alpha * p[c];
+                            e.r -= alpha * hp_ref[c];
+                            e.z = e.r / hessian_diagonal(c);
+                            rz_new += e.r * e.z;
+                            r_max = r_max.max(e.r.abs());
+                        }
+                    }
+                    (rz_new, r_max)
+                },
+                |x, y| (x.0 + y.0, x.1.max(y.1)),
+            );
             if r_max <= target {
                 break;
             }
             let beta = rz_new / rz;
             rz = rz_new;
-            for c in 0..m {
-                self.p[c] = self.z[c] + beta * self.p[c];
-            }
+            let cg = &self.cg;
+            reduce_runs(
+                par,
+                &mut self.p,
+                |first, run| {
+                    for (k, p) in run.iter_mut().enumerate() {
+                        *p = cg[first + k].z + beta * *p;
+                    }
+                },
+                |(), ()| (),
+            );
         }
         self.hp = hp;
         result
@@ -643,6 +760,52 @@ impl Blocks {
     }
 }
 
+/// "No index": the identity of the minimum-index reductions.
+const NONE_INDEX: usize = usize::MAX;
+
+/// `f(first, run)` on consecutive runs of `ELEMENTS_PER_TASK` elements of `data` (`first` the
+/// index of a run's first element), in parallel if `parallel`, the results combined in run
+/// order — so a sum does not depend on the thread count; else `f(0, data)` once.
+fn reduce_runs<T: Send, R: Send>(
+    parallel: bool,
+    data: &mut [T],
+    f: impl Fn(usize, &mut [T]) -> R + Sync,
+    combine: impl Fn(R, R) -> R,
+) -> R {
+    if !parallel || data.len() <= ELEMENTS_PER_TASK {
+        return f(0, data);
+    }
+    let parts: Vec<R> = data
+        .par_chunks_mut(ELEMENTS_PER_TASK)
+        .enumerate()
+        .map(|(k, run)| f(k * ELEMENTS_PER_TASK, run))
+        .collect();
+    parts
+        .into_iter()
+        .reduce(combine)
+        .expect("at least two runs")
+}
+
+/// [`reduce_runs`] for read-only work over the indices 0..m.
+fn reduce_ranges<R: Send>(
+    parallel: bool,
+    m: usize,
+    f: impl Fn(Range<usize>) -> R + Sync,
+    combine: impl Fn(R, R) -> R,
+) -> R {
+    if !parallel || m <= ELEMENTS_PER_TASK {
+        return f(0..m);
+    }
+    let parts: Vec<R> = (0..m.div_ceil(ELEMENTS_PER_TASK))
+        .into_par_iter()
+        .map(|k| f(k * ELEMENTS_PER_TASK..((k + 1) * ELEMENTS_PER_TASK).min(m)))
+        .collect();
+    parts
+        .into_iter()
+        .reduce(combine)
+        .expect("at least two runs")
+}
+
 /// Call `f(bubbles, data[bounds[first]..bounds[last + 1]])` on consecutive runs of
 /// `BUBBLES_PER_TASK` bubbles, in parallel if `parallel`, else once over all bubbles.
 /// `bounds[b]` is where bubble b's data starts (`bounds.len()` = bubbles + 1).
@@ -812,6 +975,46 @@ mod tests {
         for (a, b) in one.1.iter().zip(&reference) {
             assert!((a - b).abs() < 1e-13, "{a} vs {b}");
         }
+    }
+
+    #[test]
+    fn parallel_solves_give_the_same_bits_on_any_thread_count() {
+        // 96² bubbles: the element-wise loops of the solve run over parallel runs whose
+        // partial sums are added in run order.
+        let Lattice { cs, radii, .. } = lattice(96);
+        // Shrunk so that the overlaps stay within what eq. (10) allows (645 contacts).
+        let radii: Vec<Real> = radii.iter().map(|r| 0.9 * r).collect();
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut cs = cs.clone();
+                let mut solver = ForceSolver::new();
+                solver.prepare(&cs, &radii);
+                let stats = solver
+                    .solve(&mut cs, &ForceSolveSettings::default())
+                    .unwrap();
+                (cs, stats)
+            })
+        };
+        let ((one, stats), (three, _)) = (run(1), run(3));
+        let bits = |v: &[Real]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&one.force), bits(&three.force));
+        assert_eq!(bits(&one.x_ij), bits(&three.x_ij));
+        assert_eq!(bits(&one.x_ji), bits(&three.x_ji));
+        // A real solve: contacts with and without force, conditions (A)–(C) met.
+        let active = one.force.iter().filter(|f| **f > 0.0).count();
+        assert!(
+            active > 100 && active < one.len(),
+            "{active} of {}",
+            one.len()
+        );
+        assert!(
+            stats.newton_iterations > 1 && stats.residual <= 1e-12,
+            "{stats:?}"
+        );
     }
 
     /// (A·v) with the blocks built for `cs`, optionally after a build for `before`.
