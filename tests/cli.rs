@@ -224,6 +224,15 @@ fn generate_then_relax_writes_the_contract_keys() {
         assert!(v.get(key).is_some(), "no key {key}");
     }
     assert!((v["phi"].as_f64().unwrap() - 0.13).abs() < 1e-12);
+    // The cost of the relaxation independent of the machine: its force solves (one per
+    // FIRE step that did not ask for more than eq. 10 gives), with their Newton iterations
+    // (at most 60 per solve) and CG iterations (at most 500 per Newton iteration).
+    let work = &v["force_solve_work"];
+    let solves = work["solves"].as_u64().unwrap();
+    let newton = work["newton_iterations"].as_u64().unwrap();
+    let cg = work["cg_iterations"].as_u64().unwrap();
+    assert!(solves > 10 && newton > 10 && cg > newton, "{work}");
+    assert!(newton <= 60 * solves && cg <= 500 * newton, "{work}");
     assert_eq!(v["converged"], Value::Bool(true), "{}", v["reason"]);
     assert!(v["energy_per_bubble"].as_f64().unwrap() > 0.0);
     assert_eq!(v["seed"], 3);

@@ -23,6 +23,7 @@
 //! | `z`, `z_nonrattler`, `z_isostatic` | number | Z = 2M/N, Z without rattlers, Z_c = 4(1 − 1/N') |
 //! | `n_bubbles`, `n_contacts`, `n_rattlers` | integer | N, M, rattler count |
 //! | `contacts_added`, `contacts_removed` | integer | contact changes of the solve (absent if none was run) |
+//! | `force_solve_work` | {`solves`, `newton_iterations`, `cg_iterations`} | the default schemes' force solves at fixed centres and their iterations, summed over the relaxation: its cost independent of the machine (absent for the paper's scheme and when no solve was run) |
 //! | `polydispersity_cv` | number | std(R)/⟨R⟩ |
 //! | `polydispersity_paper` | number | the paper's sqrt(⟨R²⟩/⟨R⟩²) − 1 |
 //! | `box` | [Lx, Ly] | periodic box `[0, Lx) × [0, Ly)` |
@@ -289,6 +290,8 @@ pub struct StateRecord {
     pub contacts_added: Option<usize>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contacts_removed: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_solve_work: Option<ForceSolveWorkRecord>,
     #[serde(default = "nan", deserialize_with = "nullable")]
     pub polydispersity_cv: Real,
     #[serde(default = "nan", deserialize_with = "nullable")]
@@ -313,6 +316,14 @@ pub struct StateRecord {
     pub seed: Option<u64>,
     #[serde(default)]
     pub command: Option<String>,
+}
+
+/// [`crate::solver::SolveReport::force_work`] as written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ForceSolveWorkRecord {
+    pub solves: usize,
+    pub newton_iterations: usize,
+    pub cg_iterations: usize,
 }
 
 impl StateRecord {
@@ -393,6 +404,13 @@ impl StateRecord {
             n_rattlers: Some(f.len() - coord.nonrattlers),
             contacts_added: report.map(|r| r.contacts_added),
             contacts_removed: report.map(|r| r.contacts_removed),
+            force_solve_work: report.filter(|r| r.force_work.solves > 0).map(|r| {
+                ForceSolveWorkRecord {
+                    solves: r.force_work.solves,
+                    newton_iterations: r.force_work.newton_iterations,
+                    cg_iterations: r.force_work.cg_iterations,
+                }
+            }),
             polydispersity_cv: bubbles.polydispersity_cv(),
             polydispersity_paper: bubbles.polydispersity_paper(),
             box_sides: [f.periodic_box().lx(), f.periodic_box().ly()],

@@ -27,7 +27,7 @@
 //! rearrangement under way, a barely jammed foam with floppy bubbles), it is tried again only
 //! after FIRE has reduced the largest net force tenfold.
 
-use super::forces::{ForceSolveFailure, ForceSolveSettings, ForceSolver};
+use super::forces::{ForceSolveFailure, ForceSolveSettings, ForceSolveWork, ForceSolver};
 use super::newton::NewtonStep;
 use super::{Control, Progress, SchemeOutcome, SolverParams, StopReason};
 use crate::contacts::ContactStore;
@@ -62,6 +62,8 @@ struct ForceState {
     change: Vec<Real>,
     /// Scratch: each candidate's index in `previous` (u32::MAX if new).
     matched: Vec<u32>,
+    /// The work of the successful force solves so far.
+    work: ForceSolveWork,
 }
 
 impl ForceState {
@@ -120,8 +122,9 @@ impl ForceState {
             cand.index(n);
             self.solver
                 .prepare_reusing_blocks(&cand, &self.radii, self.block_budget);
-            if let Err(failure) = self.solver.solve(&mut cand, &self.settings) {
-                return Err(Box::new((cand, failure)));
+            match self.solver.solve(&mut cand, &self.settings) {
+                Ok(stats) => self.work.add(&stats),
+                Err(failure) => return Err(Box::new((cand, failure))),
             }
             // The solved forces may bulge further than the bound used to pick candidates.
             let new_bulge = bulges(&cand, &self.radii, n);
@@ -379,7 +382,7 @@ pub(crate) fn relax(
     params: &SolverParams,
     newton: bool,
     observe: &mut dyn FnMut(&Progress) -> Control,
-) -> SchemeOutcome {
+) -> (SchemeOutcome, ForceSolveWork) {
     let n = foam.len();
     let fp = params.fire;
     let mut state = ForceState {
@@ -391,6 +394,7 @@ pub(crate) fn relax(
         block_budget: 0.0,
         change: Vec::new(),
         matched: Vec::new(),
+        work: ForceSolveWork::default(),
     };
     // The force solve is exact to this KKT residual (length units) wherever the state is
     // judged; while FIRE is far from equilibrium a looser, force-proportional one suffices.
@@ -410,7 +414,7 @@ pub(crate) fn relax(
             Some(c) => c,
             None => {
                 outcome.stop = stop_from_failure(&failed.0, failed.1);
-                return outcome;
+                return (outcome, state.work);
             }
         },
     };
@@ -564,5 +568,5 @@ pub(crate) fn relax(
         }
     }
     write_back(foam, &pos, &cand);
-    outcome
+    (outcome, state.work)
 }

@@ -63,6 +63,23 @@ pub struct ForceSolveStats {
     pub residual: Real,
 }
 
+/// Work of many force solves, summed (what a relaxation reports).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ForceSolveWork {
+    /// Successful force solves.
+    pub solves: usize,
+    pub newton_iterations: usize,
+    pub cg_iterations: usize,
+}
+
+impl ForceSolveWork {
+    pub fn add(&mut self, stats: &ForceSolveStats) {
+        self.solves += 1;
+        self.newton_iterations += stats.newton_iterations;
+        self.cg_iterations += stats.cg_iterations;
+    }
+}
+
 /// The force solver; owns its scratch buffers so repeated solves do not allocate.
 #[derive(Debug, Clone, Default)]
 pub struct ForceSolver {

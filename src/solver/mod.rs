@@ -20,6 +20,7 @@ pub mod paper;
 use crate::equilibrium::{EquilibriumCheck, Tolerances};
 use crate::foam::Foam;
 use crate::math::Real;
+use forces::ForceSolveWork;
 use std::fmt;
 use std::str::FromStr;
 
@@ -250,6 +251,10 @@ pub struct SolveReport {
     pub action_reaction_residual: Real,
     /// When the conditions other than net force fail at the end, which one (a sentence).
     pub failed_condition: Option<String>,
+    /// The default schemes' force solves at fixed centres (successful ones), with their
+    /// Newton and CG iterations: the cost of a relaxation that does not depend on the
+    /// machine. Zero for the paper's scheme.
+    pub force_work: ForceSolveWork,
 }
 
 /// Where a relaxation stands, shown to the observer of [`relax_observed`] once per
@@ -286,11 +291,11 @@ pub fn relax_observed(
 ) -> SolveReport {
     sanitise_starting_forces(foam);
     let start = contact_keys(foam);
-    let mut outcome = match params.scheme {
+    let (mut outcome, force_work) = match params.scheme {
         Scheme::Fire | Scheme::Newton => in_cell_order(foam, |work| {
             fire::relax(work, params, params.scheme == Scheme::Newton, observe)
         }),
-        Scheme::Paper => paper::relax(foam, params),
+        Scheme::Paper => (paper::relax(foam, params), ForceSolveWork::default()),
     };
     let end = contact_keys(foam);
     let conditions = crate::equilibrium::check(foam);
@@ -313,6 +318,7 @@ pub fn relax_observed(
         conditions,
         action_reaction_residual: outcome.action_reaction_residual,
         failed_condition,
+        force_work,
     }
 }
 
@@ -327,7 +333,7 @@ pub const RENUMBER_MIN_BUBBLES: usize = 32_768;
 
 /// Run `relax` on `foam` renumbered in cell order (from [`RENUMBER_MIN_BUBBLES`] on), then
 /// put the result back in the caller's numbering.
-fn in_cell_order(foam: &mut Foam, relax: impl FnOnce(&mut Foam) -> SchemeOutcome) -> SchemeOutcome {
+fn in_cell_order<T>(foam: &mut Foam, relax: impl FnOnce(&mut Foam) -> T) -> T {
     if foam.len() < RENUMBER_MIN_BUBBLES {
         return relax(foam);
     }

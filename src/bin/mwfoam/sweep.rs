@@ -518,9 +518,18 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
     } else {
         format!("NOT converged ({})", r.stop)
     };
+    let work = &r.force_work;
+    let solves = if work.solves > 0 {
+        format!(
+            " ({} force solves: {} Newton, {} CG iterations)",
+            work.solves, work.newton_iterations, work.cg_iterations
+        )
+    } else {
+        String::new()
+    };
     eprintln!(
-        "relax: {status}; {} iterations, max net force {:.3e} γ, ε = {:.6e}, Z = {:.4} (without \
-         rattlers {:.4}, isostatic {:.4}), {} contacts, φ = {} → {}",
+        "relax: {status}; {} iterations{solves}, max net force {:.3e} γ, ε = {:.6e}, Z = {:.4} \
+         (without rattlers {:.4}, isostatic {:.4}), {} contacts, φ = {} → {}",
         r.iterations,
         r.max_net_force,
         step.energy,
