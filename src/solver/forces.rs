@@ -407,17 +407,7 @@ impl ForceSolver {
         if not_positive != NONE_INDEX {
             return Err(not_positive);
         }
-        let cg = &self.cg;
-        reduce_runs(
-            par,
-            &mut self.p,
-            |first, run| {
-                for (k, p) in run.iter_mut().enumerate() {
-                    *p = cg[first + k].z;
-                }
-            },
-            |(), ()| (),
-        );
+        self.next_direction(0.0, par);
         if r_norm0 == 0.0 {
             return Ok(());
         }
@@ -482,20 +472,26 @@ impl ForceSolver {
             }
             let beta = rz_new / rz;
             rz = rz_new;
-            let cg = &self.cg;
-            reduce_runs(
-                par,
-                &mut self.p,
-                |first, run| {
-                    for (k, p) in run.iter_mut().enumerate() {
-                        *p = cg[first + k].z + beta * *p;
-                    }
-                },
-                |(), ()| (),
-            );
+            self.next_direction(beta, par);
         }
         self.hp = hp;
         result
+    }
+
+    /// The CG search direction p ← z + β p (β = 0: the first, p = z; p is finite, so 0 · p
+    /// adds nothing).
+    fn next_direction(&mut self, beta: Real, par: bool) {
+        let cg = &self.cg;
+        reduce_runs(
+            par,
+            &mut self.p,
+            |first, run| {
+                for (k, p) in run.iter_mut().enumerate() {
+                    *p = cg[first + k].z + beta * *p;
+                }
+            },
+            |(), ()| (),
+        );
     }
 
     /// x_ij and x_ji of eq. (10) from the current forces.
