@@ -158,10 +158,18 @@ struct Network {
     slot_partner: Vec<u32>,
     /// The slots of each contact's i and j ends.
     contact_slots: Vec<[u32; 2]>,
+    /// The shares R_j/(R_i + R_j) and R_i/(R_i + R_j) of eq. (15) of each contact.
+    split: Vec<[Real; 2]>,
     /// q of the quadratic term of eq. (10) on the slot's bubble ([`quadratic_coefficient`]).
     slot_q: Vec<Real>,
+    /// 2π/R of the slot's bubble: eq. (10) divided by −R/2π has the matrix −g.
+    slot_unit: Vec<Real>,
+    /// (2π/R)(x + q F⁽ⁿ⁾²): the slot's entry of the right-hand side of step 3, at the
+    /// deformations of steps 1 and 2 and the forces of the previous step 5 (see
+    /// [`Self::set_slots`]).
+    slot_rhs: Vec<Real>,
     /// Unit direction from the slot's bubble towards its partner (from `normal`, see
-    /// [`Self::set_slot_geometry`]).
+    /// [`Self::set_slots`]).
     slot_dir: Vec<Vec2>,
     /// Its direction angle in (−π, π].
     slot_angle: Vec<Real>,
@@ -253,16 +261,19 @@ impl Network {
         (self.i[c], self.j[c], self.shift[c].x, self.shift[c].y)
     }
 
-    /// Normals, angles and distances at `pos`, contact and slot geometry (indexed network);
-    /// the contact whose centres coincide on failure.
-    fn refresh_geometry(&mut self, bx: &PeriodicBox, pos: &[Vec2]) -> Result<(), usize> {
+    /// Step 1: normals, angles and distances at `pos`, the deformations of eq. (15), and
+    /// the slots of every contact ([`Self::set_slots`]; indexed network); the contact whose centres coincide on
+    /// failure (the deformations are then partly updated).
+    fn deformation_displacement(
+        &mut self,
+        bx: &PeriodicBox,
+        pos: &[Vec2],
+        radii: &[Real],
+    ) -> Result<(), usize> {
         debug_assert!(self.indexed);
         for c in 0..self.len() {
-            let d = bx.displacement(
-                pos[self.i[c] as usize],
-                pos[self.j[c] as usize],
-                self.shift[c],
-            );
+            let (i, j) = (self.i[c] as usize, self.j[c] as usize);
+            let d = bx.displacement(pos[i], pos[j], self.shift[c]);
             let len = d.length();
             if !(len > 0.0 && len.is_finite()) {
                 return Err(c);
@@ -270,26 +281,37 @@ impl Network {
             self.distance[c] = len;
             self.normal[c] = d / len;
             self.angle[c] = d.y.atan2(d.x);
-            self.set_slot_geometry(c);
+            // Eq. (15): the overlap δ split in the ratio R_j : R_i.
+            let (ri, rj) = (radii[i], radii[j]);
+            let delta = (ri - self.x_ij[c] + rj - self.x_ji[c]) - len;
+            let [to_i, to_j] = self.split[c];
+            self.x_ij[c] += to_i * delta;
+            self.x_ji[c] += to_j * delta;
+            self.set_slots(c);
         }
         Ok(())
     }
 
     /// Contact c's normal and angle to its two slots, reversed (angle ± π, kept in
-    /// (−π, π]) at the j end.
+    /// (−π, π]) at the j end, and the slots' right-hand sides of eq. (10) from the
+    /// current x_ij, x_ji and force.
     #[inline]
-    fn set_slot_geometry(&mut self, c: usize) {
+    fn set_slots(&mut self, c: usize) {
         let (u, a) = (self.normal[c], self.angle[c]);
         let [si, sj] = self.contact_slots[c].map(|s| s as usize);
+        let f_old = self.force[c];
         self.slot_dir[si] = u;
         self.slot_angle[si] = a;
+        self.slot_rhs[si] = (self.x_ij[c] + self.slot_q[si] * f_old * f_old) * self.slot_unit[si];
         self.slot_dir[sj] = -u;
         self.slot_angle[sj] = if a > 0.0 { a - PI } else { a + PI };
+        self.slot_rhs[sj] = (self.x_ji[c] + self.slot_q[sj] * f_old * f_old) * self.slot_unit[sj];
     }
 
     /// Rebuild the per-bubble view (counting sort; slots in contact order), with the
-    /// partner and the eq. (10) coefficient q of every slot. Slot geometry is left to
-    /// [`Self::refresh_geometry`] (or [`Self::set_slot_geometry`]).
+    /// partner, the eq. (10) coefficient q and 2π/R of every slot and the eq. (15) shares of
+    /// every contact. Slot geometry and right-hand sides are left to
+    /// [`Self::deformation_displacement`] (or [`Self::set_slots`]).
     fn index(&mut self, radii: &[Real]) {
         let n = radii.len();
         self.offsets.clear();
@@ -306,13 +328,18 @@ impl Network {
         self.slot_is_i.resize(total, false);
         self.slot_partner.resize(total, 0);
         self.slot_q.resize(total, 0.0);
+        self.slot_unit.resize(total, 0.0);
+        self.slot_rhs.resize(total, 0.0);
         self.slot_dir.resize(total, Vec2::ZERO);
         self.slot_angle.resize(total, 0.0);
         self.contact_slots.resize(self.len(), [0; 2]);
+        self.split.resize(self.len(), [0.0; 2]);
         self.fill.clear();
         self.fill.extend_from_slice(&self.offsets[..n]);
         for c in 0..self.len() {
             let (i, j) = (self.i[c], self.j[c]);
+            let (ri, rj) = (radii[i as usize], radii[j as usize]);
+            self.split[c] = [rj / (ri + rj), ri / (ri + rj)];
             for (end, (b, partner, is_i)) in [(i, j, true), (j, i, false)].into_iter().enumerate() {
                 let s = self.fill[b as usize] as usize;
                 self.fill[b as usize] += 1;
@@ -321,6 +348,7 @@ impl Network {
                 self.slot_is_i[s] = is_i;
                 self.slot_partner[s] = partner;
                 self.slot_q[s] = quadratic_coefficient(radii[b as usize], radii[partner as usize]);
+                self.slot_unit[s] = 2.0 * PI / radii[b as usize];
             }
         }
         self.indexed = true;
@@ -485,6 +513,7 @@ enum LaneSolve {
 /// Why lanes: one ~6 × 6 factorisation is a chain of dependent divisions and updates; side
 /// by side, each operation acts on the same entry of independent systems, which the
 /// compiler vectorises and the processor overlaps.
+#[inline(always)]
 fn solve_ldlt(
     a: &mut [Lanes],
     rhs: &mut [Lanes],
@@ -568,64 +597,73 @@ impl Systems {
     /// Lane l: G F = (2π/R)(x + q F⁽ⁿ⁾²) of eq. (10) of `members[l]` (see [`force_step`];
     /// lower triangle of G only), padded to n × n with the identity; an empty lane is the
     /// identity alone.
-    fn build(&mut self, net: &Network, radii: &[Real], members: &[Option<usize>; LANES], n: usize) {
-        for v in [
-            &mut self.rhs,
-            &mut self.angle,
-            &mut self.dir_x,
-            &mut self.dir_y,
-        ] {
-            v.resize(n, [0.0; LANES]);
+    #[inline(always)]
+    fn build(&mut self, net: &Network, members: &[Option<usize>; LANES], n: usize) {
+        // Grown only: a group of a smaller degree uses the first n (n × n) entries.
+        if self.rhs.len() < n {
+            for v in [
+                &mut self.rhs,
+                &mut self.angle,
+                &mut self.dir_x,
+                &mut self.dir_y,
+            ] {
+                v.resize(n, [0.0; LANES]);
+            }
+            self.m.resize(n * n, [0.0; LANES]);
         }
-        self.m.resize(n * n, [0.0; LANES]);
+        let (rhs, angle) = (&mut self.rhs[..n], &mut self.angle[..n]);
+        let (dir_x, dir_y) = (&mut self.dir_x[..n], &mut self.dir_y[..n]);
+        let m = &mut self.m[..n * n];
         let mut degree = [0; LANES];
         for (lane, &bubble) in members.iter().enumerate() {
             let slots = bubble.map_or(0..0, |b| net.slots(b));
-            degree[lane] = slots.len();
-            let to_unit = bubble.map_or(0.0, |b| 2.0 * PI / radii[b]);
-            for (row, s) in slots.enumerate() {
-                self.angle[row][lane] = net.slot_angle[s];
-                self.dir_x[row][lane] = net.slot_dir[s].x;
-                self.dir_y[row][lane] = net.slot_dir[s].y;
-                let c = net.slot_contact[s] as usize;
-                let x = if net.slot_is_i[s] {
-                    net.x_ij[c]
-                } else {
-                    net.x_ji[c]
-                };
-                let f_old = net.force[c];
-                self.rhs[row][lane] = (x + net.slot_q[s] * f_old * f_old) * to_unit;
+            let deg = slots.len();
+            assert!(deg <= n);
+            degree[lane] = deg;
+            let (a, d, r) = (
+                &net.slot_angle[slots.clone()],
+                &net.slot_dir[slots.clone()],
+                &net.slot_rhs[slots],
+            );
+            for row in 0..deg {
+                angle[row][lane] = a[row];
+                dir_x[row][lane] = d[row].x;
+                dir_y[row][lane] = d[row].y;
+                rhs[row][lane] = r[row];
             }
-            for row in degree[lane]..n {
-                self.rhs[row][lane] = 0.0;
+            for v in &mut rhs[deg..] {
+                v[lane] = 0.0;
             }
         }
         // Every lane at once (padding rows get numbers that are overwritten below).
         for row in 0..n {
-            let (ar, xr, yr) = (self.angle[row], self.dir_x[row], self.dir_y[row]);
+            let (ar, xr, yr) = (angle[row], dir_x[row], dir_y[row]);
             for col in 0..row {
-                let (ac, xc, yc) = (self.angle[col], self.dir_x[col], self.dir_y[col]);
-                let e = &mut self.m[row * n + col];
+                let (ac, xc, yc) = (angle[col], dir_x[col], dir_y[col]);
+                let e = &mut m[row * n + col];
                 for l in 0..LANES {
                     let (u, v) = (Vec2::new(xr[l], yr[l]), Vec2::new(xc[l], yc[l]));
                     e[l] = -g_from_angle(ar[l] - ac[l], u, v);
                 }
             }
-            self.m[row * n + row] = [G_ABS_MAX; LANES]; // −g(0) = 3/2
+            m[row * n + row] = [G_ABS_MAX; LANES]; // −g(0) = 3/2
         }
         for (lane, &deg) in degree.iter().enumerate() {
             for row in deg..n {
                 for col in 0..row {
-                    self.m[row * n + col][lane] = 0.0;
+                    m[row * n + col][lane] = 0.0;
                 }
-                self.m[row * n + row][lane] = 1.0;
+                m[row * n + row][lane] = 1.0;
             }
         }
     }
 }
 
 /// The damped forces of eq. (14) from lane `lane` of the solution of [`solve_ldlt`] into
-/// `net.f_i` / `net.f_j`, or the failure of `bubble`.
+/// `net.f_i` / `net.f_j`, and step 4's nomination of `bubble`: its contact with the most
+/// negative of these forces (the first in slot order among equals), if any is negative. Or
+/// the failure of `bubble`.
+#[inline(always)]
 fn store_forces(
     net: &mut Network,
     bubble: usize,
@@ -633,7 +671,7 @@ fn store_forces(
     f: &[Lanes],
     lane: usize,
     damping: Real,
-) -> Result<(), SolveFailure> {
+) -> Result<Option<usize>, SolveFailure> {
     let slots = net.slots(bubble);
     let non_finite = |row: usize| SolveFailure::NonFinite {
         bubble,
@@ -649,6 +687,7 @@ fn store_forces(
         }
         LaneSolve::Singular(Some(row)) | LaneSolve::NonFinite(row) => return Err(non_finite(row)),
     }
+    let mut worst: Option<(usize, Real)> = None;
     for (row, s) in slots.clone().enumerate() {
         let c = net.slot_contact[s] as usize;
         let f = damping * f[row][lane] + (1.0 - damping) * net.force[c];
@@ -660,12 +699,16 @@ fn store_forces(
         } else {
             net.f_j[c] = f;
         }
+        if f < 0.0 && worst.is_none_or(|(_, w)| f < w) {
+            worst = Some((c, f));
+        }
     }
-    Ok(())
+    Ok(worst.map(|(c, _)| c))
 }
 
-/// Step 3 for every bubble: forces into `net.f_i` / `net.f_j`; on failure that of the
-/// first failing bubble in index order.
+/// Step 3 for every bubble: forces into `net.f_i` / `net.f_j`, and step 4's nominations
+/// into `net.remove` (cleared here); on failure that of the first failing bubble in index
+/// order. Returns how many bubbles nominated a contact.
 ///
 /// Eq. (10) with the lagged quadratic term, M F = x + q F⁽ⁿ⁾², is solved as
 /// G F = (2π/R_i)(x + q F⁽ⁿ⁾²) with G\[s,t\] = −g(θ_s − θ_t) = −(2π/R_i) M\[s,t\]. G is symmetric
@@ -676,21 +719,22 @@ fn store_forces(
 /// singular case of two contacts in the same direction.
 ///
 /// Consecutive bubbles with contacts go [`LANES`] at a time into the lanes of one
-/// [`solve_ldlt`], padded to the largest degree among them.
-fn force_step(
-    net: &mut Network,
-    radii: &[Real],
-    damping: Real,
-    sys: &mut Systems,
-) -> Result<(), SolveFailure> {
+/// [`solve_ldlt`], padded to the largest degree among them. Up to ten contacts the group is
+/// built and solved by a copy of the code compiled for that size (loops unrolled, no bounds
+/// checks); the arithmetic is the same, in the same order.
+fn force_step(net: &mut Network, damping: Real, sys: &mut Systems) -> Result<usize, SolveFailure> {
+    let bubbles = net.offsets.len() - 1;
     let tiny = SINGULAR_PIVOT * G_ABS_MAX;
+    net.remove.clear();
+    net.remove.resize(net.len(), false);
+    let mut nominations = 0;
     let mut next = 0;
-    while next < radii.len() {
+    while next < bubbles {
         // The next LANES bubbles with contacts (fewer at the end).
         let mut members = [None; LANES];
         let mut degree = [0; LANES];
         let mut count = 0;
-        while next < radii.len() && count < LANES {
+        while next < bubbles && count < LANES {
             let deg = net.slots(next).len();
             if deg > 0 {
                 members[count] = Some(next);
@@ -700,18 +744,45 @@ fn force_step(
             next += 1;
         }
         let n = degree.iter().copied().max().unwrap_or(0);
-        if n == 0 {
-            continue;
+        macro_rules! sized {
+            ($($k:literal)*) => {
+                match n {
+                    0 => 0,
+                    $($k => solve_group(net, &members, &degree, $k, damping, tiny, sys)?,)*
+                    _ => solve_group(net, &members, &degree, n, damping, tiny, sys)?,
+                }
+            };
         }
-        sys.build(net, radii, &members, n);
-        let solves = solve_ldlt(&mut sys.m, &mut sys.rhs, n, &degree, tiny);
-        for (lane, &bubble) in members.iter().enumerate() {
-            if let Some(bubble) = bubble {
-                store_forces(net, bubble, solves[lane], &sys.rhs, lane, damping)?;
+        nominations += sized!(1 2 3 4 5 6 7 8 9 10);
+    }
+    Ok(nominations)
+}
+
+/// Steps 3 and 4 for one group of [`force_step`] (n × n systems); how many of its bubbles
+/// nominated a contact.
+#[inline(always)]
+fn solve_group(
+    net: &mut Network,
+    members: &[Option<usize>; LANES],
+    degree: &[usize; LANES],
+    n: usize,
+    damping: Real,
+    tiny: Real,
+    sys: &mut Systems,
+) -> Result<usize, SolveFailure> {
+    sys.build(net, members, n);
+    let solves = solve_ldlt(&mut sys.m[..n * n], &mut sys.rhs[..n], n, degree, tiny);
+    let mut nominations = 0;
+    for (lane, &bubble) in members.iter().enumerate() {
+        if let Some(bubble) = bubble {
+            let rhs = &sys.rhs[..n];
+            if let Some(c) = store_forces(net, bubble, solves[lane], rhs, lane, damping)? {
+                net.remove[c] = true;
+                nominations += 1;
             }
         }
     }
-    Ok(())
+    Ok(nominations)
 }
 
 pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
@@ -731,6 +802,12 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
     let mut pos = foam.positions().to_vec();
     let mut net = Network::from_store(&foam.contacts);
     let mut list = NeighbourList::new(params.skin);
+    // The centres and the margin of the list's last build, whether no update since found a
+    // centre re-imaged, and the largest squared displacement of a centre since that build.
+    let mut list_reference: Vec<Vec2> = Vec::with_capacity(n);
+    let mut list_margin = 0.0;
+    let mut list_clean = false;
+    let mut moved_sq: Real = 0.0;
     let mut bulge = vec![0.0; n];
     let mut net_force = vec![Vec2::ZERO; n];
     // Σ_k |F_ik| per bubble: of the starting forces, then of step 6.
@@ -752,7 +829,7 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         if !net.indexed {
             net.index(&radii);
         }
-        if let Err(c) = net.refresh_geometry(&bx, &pos) {
+        if let Err(c) = net.deformation_displacement(&bx, &pos, &radii) {
             outcome.stop = StopReason::NonFinite {
                 what: format!(
                     "centre distance of bubbles {} and {} (coinciding or non-finite centres)",
@@ -761,12 +838,6 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
             };
             failed = true;
             break;
-        }
-        for c in 0..net.len() {
-            let (ri, rj) = (radii[net.i[c] as usize], radii[net.j[c] as usize]);
-            let delta = (ri - net.x_ij[c] + rj - net.x_ji[c]) - net.distance[c];
-            net.x_ij[c] += rj / (ri + rj) * delta;
-            net.x_ji[c] += ri / (ri + rj) * delta;
         }
 
         // 2. New contacts from eq. (17). Σ_k |F_ik| is that of step 6 of the previous
@@ -782,7 +853,25 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
             failed = true;
             break;
         }
-        list.update(&bx, &pos, &radii, margin);
+        // The list's own check (every centre's minimum-image displacement since its build,
+        // with two divisions and two roundings per bubble) is skipped while the largest
+        // displacement from step 7 shows that every centre is within half the skin:
+        // 2 max|Δ| + (margin − margin at build) ≤ skin. The list would then keep its pairs,
+        // and since centres are not wrapped and every |Δ| is below a quarter of the box, no
+        // image shift would change either (`list_clean`: none did since the build).
+        let budget = list.skin() - (margin - list_margin);
+        let within = list_clean
+            && budget >= 0.0
+            && budget <= 0.5 * bx.min_side()
+            && moved_sq <= 0.25 * budget * budget;
+        if !within {
+            list_clean = list.update(&bx, &pos, &radii, margin);
+            if list_clean {
+                list_reference.clear();
+                list_reference.extend_from_slice(&pos);
+                list_margin = margin;
+            }
+        }
         new_contacts.clear();
         let mut k = 0;
         for p in list.pairs() {
@@ -822,47 +911,33 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         if !net.indexed {
             net.index(&radii);
             for c in 0..net.len() {
-                net.set_slot_geometry(c);
+                net.set_slots(c);
             }
         }
 
-        // 3. (A) eq. (10) per bubble, lagged quadratic term, damping eq. (14).
-        if let Err(failure) = force_step(&mut net, &radii, damping, &mut systems) {
-            outcome.stop = StopReason::NonFinite {
-                what: match failure {
-                    SolveFailure::Singular { bubble, degree } => format!(
-                        "eq. (10) matrix of bubble {bubble} ({degree} contacts) is singular"
-                    ),
-                    SolveFailure::NonFinite { bubble, partner } => format!(
-                        "force of bubble {bubble} at its contact with bubble {partner} (eq. 10)"
-                    ),
-                },
-            };
-            failed = true;
-            break;
-        }
-
-        // 4. Negative forces: each bubble nominates its most negative own force.
-        net.remove.clear();
-        net.remove.resize(net.len(), false);
-        for bubble in 0..n {
-            let mut worst: Option<(usize, Real)> = None;
-            for s in net.slots(bubble) {
-                let c = net.slot_contact[s] as usize;
-                let f = if net.slot_is_i[s] {
-                    net.f_i[c]
-                } else {
-                    net.f_j[c]
+        // 3. (A) eq. (10) per bubble, lagged quadratic term, damping eq. (14); and 4.
+        // Negative forces: each bubble nominates its most negative own force, as soon as
+        // its solve has produced them.
+        let nominations = match force_step(&mut net, damping, &mut systems) {
+            Ok(nominations) => nominations,
+            Err(failure) => {
+                outcome.stop = StopReason::NonFinite {
+                    what: match failure {
+                        SolveFailure::Singular { bubble, degree } => format!(
+                            "eq. (10) matrix of bubble {bubble} ({degree} contacts) is singular"
+                        ),
+                        SolveFailure::NonFinite { bubble, partner } => format!(
+                            "force of bubble {bubble} at its contact with bubble {partner} (eq. 10)"
+                        ),
+                    },
                 };
-                if f < 0.0 && worst.is_none_or(|(_, w)| f < w) {
-                    worst = Some((c, f));
-                }
+                failed = true;
+                break;
             }
-            if let Some((c, _)) = worst {
-                net.remove[c] = true;
-            }
+        };
+        if nominations > 0 {
+            outcome.contact_changes += net.compact();
         }
-        outcome.contact_changes += net.compact();
 
         // 5. (C) eq. (12), and the sums of step 6 (eq. 13) in the same pass.
         let mut residual: Real = 0.0;
@@ -904,9 +979,12 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
             break;
         }
 
-        // 7. (D) eq. (16).
-        for (p, f) in pos.iter_mut().zip(&net_force) {
+        // 7. (D) eq. (16), and the largest squared displacement since the neighbour list's
+        // build.
+        moved_sq = 0.0;
+        for ((p, f), r) in pos.iter_mut().zip(&net_force).zip(&list_reference) {
             *p += step * *f;
+            moved_sq = moved_sq.max((*p - *r).length_squared());
         }
         if outcome.iterations >= params.max_iterations {
             outcome.stop = StopReason::IterationCap;
