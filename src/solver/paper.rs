@@ -82,20 +82,28 @@
 //!
 //! # Cost
 //!
-//! Linear in N per iteration: the neighbour list is O(N), each bubble's LDLᵀ solve is
-//! O(deg³/6), four consecutive bubbles side by side in the lanes of one solve (matrices
-//! and g-entries computed for the four at once, in reused buffers), with each slot's
-//! direction and angle written along with the contact geometry and its eq. (10)
-//! coefficient q once per change of the network, and contacts are kept
-//! sorted by merging (in place, from the back) so that no search or hash is needed. Buffers are
-//! reused across iterations; the loop allocates only when a buffer grows.
+//! Linear in N per iteration: the neighbour list is O(N) (and its check is skipped while
+//! step 7's largest displacement keeps every centre within half its skin), each bubble's
+//! LDLᵀ solve is O(deg³/6), four consecutive bubbles side by side in the lanes of one solve
+//! (matrices and g-entries computed for the four at once, in reused buffers, by code
+//! compiled for each degree up to ten), with one angle per contact and iteration
+//! ([`direction_angle`], within 2 ulp of `atan2`) and every angle between two contacts by
+//! subtraction, each slot's eq. (10) coefficient q and each contact's eq. (15) shares
+//! computed once per change of the network, step 4 done as step 3 stores each bubble's
+//! forces, and contacts are kept sorted by merging (in place, from the back) so that no
+//! search or hash is needed. Buffers are reused across iterations; the loop allocates only
+//! when a buffer grows.
+//!
+//! [`direction_angle`]: crate::morse_witten::direction_angle
 
 use super::{SchemeOutcome, SolverParams, StopReason};
 use crate::contacts::ContactStore;
 use crate::foam::Foam;
 use crate::grid::NeighbourList;
 use crate::math::{IVec2, Real, Vec2};
-use crate::morse_witten::{g_from_angle, overlap_eq17, quadratic_coefficient, G_ABS_MAX};
+use crate::morse_witten::{
+    direction_angle, g_from_angle, overlap_eq17, quadratic_coefficient, G_ABS_MAX,
+};
 use crate::space::PeriodicBox;
 use std::f64::consts::PI;
 
@@ -136,7 +144,7 @@ struct Network {
     shift: Vec<IVec2>,
     /// Unit vector from c_i towards the image of c_j.
     normal: Vec<Vec2>,
-    /// Its direction angle in (−π, π] (one `atan2` per contact and iteration).
+    /// Its direction angle in (−π, π] ([`direction_angle`], once per contact and iteration).
     angle: Vec<Real>,
     distance: Vec<Real>,
     /// The single (averaged) force of step 5.
@@ -162,17 +170,6 @@ struct Network {
     split: Vec<[Real; 2]>,
     /// q of the quadratic term of eq. (10) on the slot's bubble ([`quadratic_coefficient`]).
     slot_q: Vec<Real>,
-    /// 2π/R of the slot's bubble: eq. (10) divided by −R/2π has the matrix −g.
-    slot_unit: Vec<Real>,
-    /// (2π/R)(x + q F⁽ⁿ⁾²): the slot's entry of the right-hand side of step 3, at the
-    /// deformations of steps 1 and 2 and the forces of the previous step 5 (see
-    /// [`Self::set_slots`]).
-    slot_rhs: Vec<Real>,
-    /// Unit direction from the slot's bubble towards its partner (from `normal`, see
-    /// [`Self::set_slots`]).
-    slot_dir: Vec<Vec2>,
-    /// Its direction angle in (−π, π].
-    slot_angle: Vec<Real>,
     fill: Vec<u32>,
     indexed: bool,
 }
@@ -261,9 +258,9 @@ impl Network {
         (self.i[c], self.j[c], self.shift[c].x, self.shift[c].y)
     }
 
-    /// Step 1: normals, angles and distances at `pos`, the deformations of eq. (15), and
-    /// the slots of every contact ([`Self::set_slots`]; indexed network); the contact whose centres coincide on
-    /// failure (the deformations are then partly updated).
+    /// Step 1: normals, distances and angles at `pos`, and the deformations of eq. (15)
+    /// (indexed network); the contact whose centres coincide on failure (the deformations
+    /// are then partly updated).
     fn deformation_displacement(
         &mut self,
         bx: &PeriodicBox,
@@ -280,38 +277,38 @@ impl Network {
             }
             self.distance[c] = len;
             self.normal[c] = d / len;
-            self.angle[c] = d.y.atan2(d.x);
             // Eq. (15): the overlap δ split in the ratio R_j : R_i.
             let (ri, rj) = (radii[i], radii[j]);
             let delta = (ri - self.x_ij[c] + rj - self.x_ji[c]) - len;
             let [to_i, to_j] = self.split[c];
             self.x_ij[c] += to_i * delta;
             self.x_ji[c] += to_j * delta;
-            self.set_slots(c);
+        }
+        // A second pass: the angles' long chains of dependent operations overlap better
+        // without the rest of the geometry in between.
+        for c in 0..self.len() {
+            self.angle[c] = direction_angle(self.normal[c]);
         }
         Ok(())
     }
 
-    /// Contact c's normal and angle to its two slots, reversed (angle ± π, kept in
-    /// (−π, π]) at the j end, and the slots' right-hand sides of eq. (10) from the
-    /// current x_ij, x_ji and force.
+    /// The direction angle in (−π, π] and the unit direction of slot s, from its bubble
+    /// towards its partner: those of its contact, reversed (angle ± π, direction −u) at the
+    /// j end.
     #[inline]
-    fn set_slots(&mut self, c: usize) {
-        let (u, a) = (self.normal[c], self.angle[c]);
-        let [si, sj] = self.contact_slots[c].map(|s| s as usize);
-        let f_old = self.force[c];
-        self.slot_dir[si] = u;
-        self.slot_angle[si] = a;
-        self.slot_rhs[si] = (self.x_ij[c] + self.slot_q[si] * f_old * f_old) * self.slot_unit[si];
-        self.slot_dir[sj] = -u;
-        self.slot_angle[sj] = if a > 0.0 { a - PI } else { a + PI };
-        self.slot_rhs[sj] = (self.x_ji[c] + self.slot_q[sj] * f_old * f_old) * self.slot_unit[sj];
+    fn slot_geometry(&self, s: usize) -> (Real, Vec2) {
+        let c = self.slot_contact[s] as usize;
+        let (a, u) = (self.angle[c], self.normal[c]);
+        if self.slot_is_i[s] {
+            (a, u)
+        } else {
+            (if a > 0.0 { a - PI } else { a + PI }, -u)
+        }
     }
 
     /// Rebuild the per-bubble view (counting sort; slots in contact order), with the
-    /// partner, the eq. (10) coefficient q and 2π/R of every slot and the eq. (15) shares of
-    /// every contact. Slot geometry and right-hand sides are left to
-    /// [`Self::deformation_displacement`] (or [`Self::set_slots`]).
+    /// partner and the eq. (10) coefficient q of every slot and the eq. (15) shares of every
+    /// contact.
     fn index(&mut self, radii: &[Real]) {
         let n = radii.len();
         self.offsets.clear();
@@ -328,10 +325,6 @@ impl Network {
         self.slot_is_i.resize(total, false);
         self.slot_partner.resize(total, 0);
         self.slot_q.resize(total, 0.0);
-        self.slot_unit.resize(total, 0.0);
-        self.slot_rhs.resize(total, 0.0);
-        self.slot_dir.resize(total, Vec2::ZERO);
-        self.slot_angle.resize(total, 0.0);
         self.contact_slots.resize(self.len(), [0; 2]);
         self.split.resize(self.len(), [0.0; 2]);
         self.fill.clear();
@@ -348,7 +341,6 @@ impl Network {
                 self.slot_is_i[s] = is_i;
                 self.slot_partner[s] = partner;
                 self.slot_q[s] = quadratic_coefficient(radii[b as usize], radii[partner as usize]);
-                self.slot_unit[s] = 2.0 * PI / radii[b as usize];
             }
         }
         self.indexed = true;
@@ -360,11 +352,12 @@ impl Network {
 
     /// ρ_b(u) of eqs. (1)–(2) with the current forces.
     fn rho(&self, b: usize, radius: Real, u: Vec2) -> Real {
-        let theta = u.y.atan2(u.x);
+        let theta = direction_angle(u);
         let sum: Real = self
             .slots(b)
             .map(|s| {
-                let g = g_from_angle(theta - self.slot_angle[s], u, self.slot_dir[s]);
+                let (angle, dir) = self.slot_geometry(s);
+                let g = g_from_angle(theta - angle, u, dir);
                 self.force[self.slot_contact[s] as usize] * g
             })
             .sum();
@@ -404,7 +397,7 @@ impl Network {
                 self.j[w] = nc.j;
                 self.shift[w] = nc.shift;
                 self.normal[w] = nc.normal;
-                self.angle[w] = nc.normal.y.atan2(nc.normal.x);
+                self.angle[w] = direction_angle(nc.normal);
                 self.distance[w] = nc.distance;
                 self.force[w] = 0.0;
                 self.x_ij[w] = nc.x_ij;
@@ -598,7 +591,7 @@ impl Systems {
     /// lower triangle of G only), padded to n × n with the identity; an empty lane is the
     /// identity alone.
     #[inline(always)]
-    fn build(&mut self, net: &Network, members: &[Option<usize>; LANES], n: usize) {
+    fn build(&mut self, net: &Network, radii: &[Real], members: &[Option<usize>; LANES], n: usize) {
         // Grown only: a group of a smaller degree uses the first n (n × n) entries.
         if self.rhs.len() < n {
             for v in [
@@ -620,16 +613,20 @@ impl Systems {
             let deg = slots.len();
             assert!(deg <= n);
             degree[lane] = deg;
-            let (a, d, r) = (
-                &net.slot_angle[slots.clone()],
-                &net.slot_dir[slots.clone()],
-                &net.slot_rhs[slots],
-            );
-            for row in 0..deg {
-                angle[row][lane] = a[row];
-                dir_x[row][lane] = d[row].x;
-                dir_y[row][lane] = d[row].y;
-                rhs[row][lane] = r[row];
+            let to_unit = bubble.map_or(0.0, |b| 2.0 * PI / radii[b]);
+            for (row, s) in slots.enumerate() {
+                let (a, u) = net.slot_geometry(s);
+                angle[row][lane] = a;
+                dir_x[row][lane] = u.x;
+                dir_y[row][lane] = u.y;
+                let c = net.slot_contact[s] as usize;
+                let x = if net.slot_is_i[s] {
+                    net.x_ij[c]
+                } else {
+                    net.x_ji[c]
+                };
+                let f_old = net.force[c];
+                rhs[row][lane] = (x + net.slot_q[s] * f_old * f_old) * to_unit;
             }
             for v in &mut rhs[deg..] {
                 v[lane] = 0.0;
@@ -722,8 +719,13 @@ fn store_forces(
 /// [`solve_ldlt`], padded to the largest degree among them. Up to ten contacts the group is
 /// built and solved by a copy of the code compiled for that size (loops unrolled, no bounds
 /// checks); the arithmetic is the same, in the same order.
-fn force_step(net: &mut Network, damping: Real, sys: &mut Systems) -> Result<usize, SolveFailure> {
-    let bubbles = net.offsets.len() - 1;
+fn force_step(
+    net: &mut Network,
+    radii: &[Real],
+    damping: Real,
+    sys: &mut Systems,
+) -> Result<usize, SolveFailure> {
+    let bubbles = radii.len();
     let tiny = SINGULAR_PIVOT * G_ABS_MAX;
     net.remove.clear();
     net.remove.resize(net.len(), false);
@@ -748,8 +750,8 @@ fn force_step(net: &mut Network, damping: Real, sys: &mut Systems) -> Result<usi
             ($($k:literal)*) => {
                 match n {
                     0 => 0,
-                    $($k => solve_group(net, &members, &degree, $k, damping, tiny, sys)?,)*
-                    _ => solve_group(net, &members, &degree, n, damping, tiny, sys)?,
+                    $($k => solve_group(net, radii, &members, &degree, $k, damping, tiny, sys)?,)*
+                    _ => solve_group(net, radii, &members, &degree, n, damping, tiny, sys)?,
                 }
             };
         }
@@ -760,9 +762,11 @@ fn force_step(net: &mut Network, damping: Real, sys: &mut Systems) -> Result<usi
 
 /// Steps 3 and 4 for one group of [`force_step`] (n × n systems); how many of its bubbles
 /// nominated a contact.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn solve_group(
     net: &mut Network,
+    radii: &[Real],
     members: &[Option<usize>; LANES],
     degree: &[usize; LANES],
     n: usize,
@@ -770,7 +774,7 @@ fn solve_group(
     tiny: Real,
     sys: &mut Systems,
 ) -> Result<usize, SolveFailure> {
-    sys.build(net, members, n);
+    sys.build(net, radii, members, n);
     let solves = solve_ldlt(&mut sys.m[..n * n], &mut sys.rhs[..n], n, degree, tiny);
     let mut nominations = 0;
     for (lane, &bubble) in members.iter().enumerate() {
@@ -910,15 +914,12 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         outcome.contact_changes += new_contacts.len();
         if !net.indexed {
             net.index(&radii);
-            for c in 0..net.len() {
-                net.set_slots(c);
-            }
         }
 
         // 3. (A) eq. (10) per bubble, lagged quadratic term, damping eq. (14); and 4.
         // Negative forces: each bubble nominates its most negative own force, as soon as
         // its solve has produced them.
-        let nominations = match force_step(&mut net, damping, &mut systems) {
+        let nominations = match force_step(&mut net, &radii, damping, &mut systems) {
             Ok(nominations) => nominations,
             Err(failure) => {
                 outcome.stop = StopReason::NonFinite {
@@ -956,7 +957,12 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         outcome.action_reaction_residual = residual;
 
         // 6. Check: largest net force, eq. (13).
-        let fmax = net_force.iter().map(|f| f.length()).fold(0.0, Real::max);
+        // The largest |N_i|² first: sqrt is monotonic, so this is the largest |N_i|.
+        let fmax = net_force
+            .iter()
+            .map(|f| f.length_squared())
+            .fold(0.0, Real::max)
+            .sqrt();
         if !fmax.is_finite() {
             outcome.stop = StopReason::NonFinite {
                 what: "net force (eq. 13)".into(),
