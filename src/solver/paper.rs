@@ -86,7 +86,8 @@
 //! step 7's largest displacement keeps every centre within half its skin), each bubble's
 //! LDLᵀ solve is O(deg³/6), four consecutive bubbles side by side in the lanes of one solve
 //! (matrices and g-entries computed for the four at once, in reused buffers, by code
-//! compiled for each degree up to ten), with one angle per contact and iteration
+//! compiled for each degree up to ten, and for AVX2 where the processor has it), with one
+//! angle per contact and iteration
 //! ([`direction_angle`], within 2 ulp of `atan2`) and every angle between two contacts by
 //! subtraction, each slot's eq. (10) coefficient q and each contact's eq. (15) shares
 //! computed once per change of the network, step 4 done as step 3 stores each bubble's
@@ -725,6 +726,36 @@ fn force_step(
     damping: Real,
     sys: &mut Systems,
 ) -> Result<usize, SolveFailure> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2 (checked just above).
+        return unsafe { force_step_avx2(net, radii, damping, sys) };
+    }
+    force_step_body(net, radii, damping, sys)
+}
+
+/// [`force_step`] compiled for AVX2, used where the processor has it: the four lanes of
+/// [`solve_ldlt`] and of the g-entries in one register. The same operations (no fused
+/// multiply–add), so the same numbers (test `avx2_step_3_gives_the_same_numbers`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn force_step_avx2(
+    net: &mut Network,
+    radii: &[Real],
+    damping: Real,
+    sys: &mut Systems,
+) -> Result<usize, SolveFailure> {
+    force_step_body(net, radii, damping, sys)
+}
+
+/// The body of [`force_step`].
+#[inline(always)]
+fn force_step_body(
+    net: &mut Network,
+    radii: &[Real],
+    damping: Real,
+    sys: &mut Systems,
+) -> Result<usize, SolveFailure> {
     let bubbles = radii.len();
     let tiny = SINGULAR_PIVOT * G_ABS_MAX;
     net.remove.clear();
@@ -1134,6 +1165,59 @@ mod tests {
         assert_eq!(out[1], LaneSolve::Singular(None));
         assert_eq!(out[2], LaneSolve::Singular(Some(1)));
         assert_eq!(out[3], LaneSolve::Solved);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_step_3_gives_the_same_numbers() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        // Eleven bubbles at scattered centres, most pairs in contact: degrees 6–8, so lanes
+        // of degree 6 and 7 are padded in the 8 × 8 systems, and the last group has an
+        // empty lane.
+        let radii: Vec<Real> = (0..11).map(|k| 0.8 + 0.04 * k as Real).collect();
+        let pos: Vec<Vec2> = (0..11)
+            .map(|k| {
+                let t = 2.3 * k as Real;
+                (1.0 + 0.13 * k as Real) * Vec2::new(t.cos(), t.sin())
+            })
+            .collect();
+        let network = || {
+            let mut net = Network::default();
+            for i in 0..11 {
+                for j in i + 1..11 {
+                    if (3 * i + 5 * j) % 7 < 5 {
+                        let u = (pos[j] - pos[i]).normalize();
+                        net.i.push(i as u32);
+                        net.j.push(j as u32);
+                        net.shift.push(IVec2::ZERO);
+                        net.normal.push(u);
+                        net.angle.push(direction_angle(u));
+                        net.distance.push(pos[i].distance(pos[j]));
+                        net.force.push(0.02 * (i + j) as Real - 0.1);
+                        net.x_ij.push(0.01 * i as Real);
+                        net.x_ji.push(0.003 * j as Real - 0.01);
+                        net.f_i.push(0.0);
+                        net.f_j.push(0.0);
+                    }
+                }
+            }
+            net.index(&radii);
+            net
+        };
+        let (mut plain, mut avx2) = (network(), network());
+        let (mut sys_plain, mut sys_avx2) = (Systems::default(), Systems::default());
+        let nominated = force_step_body(&mut plain, &radii, 0.9, &mut sys_plain).ok();
+        // SAFETY: the processor has AVX2 (checked above).
+        let nominated_avx2 = unsafe { force_step_avx2(&mut avx2, &radii, 0.9, &mut sys_avx2) }.ok();
+        assert!(nominated.is_some());
+        assert_eq!(nominated, nominated_avx2);
+        assert_eq!(plain.remove, avx2.remove);
+        for (a, b) in [(&plain.f_i, &avx2.f_i), (&plain.f_j, &avx2.f_j)] {
+            let bits = |v: &[Real]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(a), bits(b));
+        }
     }
 
     #[test]
