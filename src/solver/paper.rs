@@ -82,20 +82,29 @@
 //!
 //! # Cost
 //!
-//! Linear in N per iteration: the neighbour list is O(N), each bubble's LDLᵀ solve is
-//! O(deg³/6), four consecutive bubbles side by side in the lanes of one solve (matrices
-//! and g-entries computed for the four at once, in reused buffers), with each slot's
-//! direction and angle written along with the contact geometry and its eq. (10)
-//! coefficient q once per change of the network, and contacts are kept
-//! sorted by merging (in place, from the back) so that no search or hash is needed. Buffers are
-//! reused across iterations; the loop allocates only when a buffer grows.
+//! Linear in N per iteration: the neighbour list is O(N) (and its check is skipped while
+//! step 7's largest displacement keeps every centre within half its skin), each bubble's
+//! LDLᵀ solve is O(deg³/6), four consecutive bubbles side by side in the lanes of one solve
+//! (matrices and g-entries computed for the four at once, in reused buffers, by code
+//! compiled for each degree up to ten, and for AVX2 where the processor has it), with one
+//! angle per contact and iteration
+//! ([`direction_angle`], within 2 ulp of `atan2`) and every angle between two contacts by
+//! subtraction, each slot's eq. (10) coefficient q and each contact's eq. (15) shares
+//! computed once per change of the network, step 4 done as step 3 stores each bubble's
+//! forces, and contacts are kept sorted by merging (in place, from the back) so that no
+//! search or hash is needed. Buffers are reused across iterations; the loop allocates only
+//! when a buffer grows.
+//!
+//! [`direction_angle`]: crate::morse_witten::direction_angle
 
 use super::{SchemeOutcome, SolverParams, StopReason};
 use crate::contacts::ContactStore;
 use crate::foam::Foam;
 use crate::grid::NeighbourList;
 use crate::math::{IVec2, Real, Vec2};
-use crate::morse_witten::{g_from_angle, overlap_eq17, quadratic_coefficient, G_ABS_MAX};
+use crate::morse_witten::{
+    direction_angle, g_from_angle, overlap_eq17, quadratic_coefficient, G_ABS_MAX,
+};
 use crate::space::PeriodicBox;
 use std::f64::consts::PI;
 
@@ -136,7 +145,7 @@ struct Network {
     shift: Vec<IVec2>,
     /// Unit vector from c_i towards the image of c_j.
     normal: Vec<Vec2>,
-    /// Its direction angle in (−π, π] (one `atan2` per contact and iteration).
+    /// Its direction angle in (−π, π] ([`direction_angle`], once per contact and iteration).
     angle: Vec<Real>,
     distance: Vec<Real>,
     /// The single (averaged) force of step 5.
@@ -158,13 +167,10 @@ struct Network {
     slot_partner: Vec<u32>,
     /// The slots of each contact's i and j ends.
     contact_slots: Vec<[u32; 2]>,
+    /// The shares R_j/(R_i + R_j) and R_i/(R_i + R_j) of eq. (15) of each contact.
+    split: Vec<[Real; 2]>,
     /// q of the quadratic term of eq. (10) on the slot's bubble ([`quadratic_coefficient`]).
     slot_q: Vec<Real>,
-    /// Unit direction from the slot's bubble towards its partner (from `normal`, see
-    /// [`Self::set_slot_geometry`]).
-    slot_dir: Vec<Vec2>,
-    /// Its direction angle in (−π, π].
-    slot_angle: Vec<Real>,
     fill: Vec<u32>,
     indexed: bool,
 }
@@ -253,43 +259,57 @@ impl Network {
         (self.i[c], self.j[c], self.shift[c].x, self.shift[c].y)
     }
 
-    /// Normals, angles and distances at `pos`, contact and slot geometry (indexed network);
-    /// the contact whose centres coincide on failure.
-    fn refresh_geometry(&mut self, bx: &PeriodicBox, pos: &[Vec2]) -> Result<(), usize> {
+    /// Step 1: normals, distances and angles at `pos`, and the deformations of eq. (15)
+    /// (indexed network); the contact whose centres coincide on failure (the deformations
+    /// are then partly updated).
+    fn deformation_displacement(
+        &mut self,
+        bx: &PeriodicBox,
+        pos: &[Vec2],
+        radii: &[Real],
+    ) -> Result<(), usize> {
         debug_assert!(self.indexed);
         for c in 0..self.len() {
-            let d = bx.displacement(
-                pos[self.i[c] as usize],
-                pos[self.j[c] as usize],
-                self.shift[c],
-            );
+            let (i, j) = (self.i[c] as usize, self.j[c] as usize);
+            let d = bx.displacement(pos[i], pos[j], self.shift[c]);
             let len = d.length();
             if !(len > 0.0 && len.is_finite()) {
                 return Err(c);
             }
             self.distance[c] = len;
             self.normal[c] = d / len;
-            self.angle[c] = d.y.atan2(d.x);
-            self.set_slot_geometry(c);
+            // Eq. (15): the overlap δ split in the ratio R_j : R_i.
+            let (ri, rj) = (radii[i], radii[j]);
+            let delta = (ri - self.x_ij[c] + rj - self.x_ji[c]) - len;
+            let [to_i, to_j] = self.split[c];
+            self.x_ij[c] += to_i * delta;
+            self.x_ji[c] += to_j * delta;
+        }
+        // A second pass: the angles' long chains of dependent operations overlap better
+        // without the rest of the geometry in between.
+        for c in 0..self.len() {
+            self.angle[c] = direction_angle(self.normal[c]);
         }
         Ok(())
     }
 
-    /// Contact c's normal and angle to its two slots, reversed (angle ± π, kept in
-    /// (−π, π]) at the j end.
+    /// The direction angle in (−π, π] and the unit direction of slot s, from its bubble
+    /// towards its partner: those of its contact, reversed (angle ± π, direction −u) at the
+    /// j end.
     #[inline]
-    fn set_slot_geometry(&mut self, c: usize) {
-        let (u, a) = (self.normal[c], self.angle[c]);
-        let [si, sj] = self.contact_slots[c].map(|s| s as usize);
-        self.slot_dir[si] = u;
-        self.slot_angle[si] = a;
-        self.slot_dir[sj] = -u;
-        self.slot_angle[sj] = if a > 0.0 { a - PI } else { a + PI };
+    fn slot_geometry(&self, s: usize) -> (Real, Vec2) {
+        let c = self.slot_contact[s] as usize;
+        let (a, u) = (self.angle[c], self.normal[c]);
+        if self.slot_is_i[s] {
+            (a, u)
+        } else {
+            (if a > 0.0 { a - PI } else { a + PI }, -u)
+        }
     }
 
     /// Rebuild the per-bubble view (counting sort; slots in contact order), with the
-    /// partner and the eq. (10) coefficient q of every slot. Slot geometry is left to
-    /// [`Self::refresh_geometry`] (or [`Self::set_slot_geometry`]).
+    /// partner and the eq. (10) coefficient q of every slot and the eq. (15) shares of every
+    /// contact.
     fn index(&mut self, radii: &[Real]) {
         let n = radii.len();
         self.offsets.clear();
@@ -306,13 +326,14 @@ impl Network {
         self.slot_is_i.resize(total, false);
         self.slot_partner.resize(total, 0);
         self.slot_q.resize(total, 0.0);
-        self.slot_dir.resize(total, Vec2::ZERO);
-        self.slot_angle.resize(total, 0.0);
         self.contact_slots.resize(self.len(), [0; 2]);
+        self.split.resize(self.len(), [0.0; 2]);
         self.fill.clear();
         self.fill.extend_from_slice(&self.offsets[..n]);
         for c in 0..self.len() {
             let (i, j) = (self.i[c], self.j[c]);
+            let (ri, rj) = (radii[i as usize], radii[j as usize]);
+            self.split[c] = [rj / (ri + rj), ri / (ri + rj)];
             for (end, (b, partner, is_i)) in [(i, j, true), (j, i, false)].into_iter().enumerate() {
                 let s = self.fill[b as usize] as usize;
                 self.fill[b as usize] += 1;
@@ -332,11 +353,12 @@ impl Network {
 
     /// ρ_b(u) of eqs. (1)–(2) with the current forces.
     fn rho(&self, b: usize, radius: Real, u: Vec2) -> Real {
-        let theta = u.y.atan2(u.x);
+        let theta = direction_angle(u);
         let sum: Real = self
             .slots(b)
             .map(|s| {
-                let g = g_from_angle(theta - self.slot_angle[s], u, self.slot_dir[s]);
+                let (angle, dir) = self.slot_geometry(s);
+                let g = g_from_angle(theta - angle, u, dir);
                 self.force[self.slot_contact[s] as usize] * g
             })
             .sum();
@@ -376,7 +398,7 @@ impl Network {
                 self.j[w] = nc.j;
                 self.shift[w] = nc.shift;
                 self.normal[w] = nc.normal;
-                self.angle[w] = nc.normal.y.atan2(nc.normal.x);
+                self.angle[w] = direction_angle(nc.normal);
                 self.distance[w] = nc.distance;
                 self.force[w] = 0.0;
                 self.x_ij[w] = nc.x_ij;
@@ -485,6 +507,7 @@ enum LaneSolve {
 /// Why lanes: one ~6 × 6 factorisation is a chain of dependent divisions and updates; side
 /// by side, each operation acts on the same entry of independent systems, which the
 /// compiler vectorises and the processor overlaps.
+#[inline(always)]
 fn solve_ldlt(
     a: &mut [Lanes],
     rhs: &mut [Lanes],
@@ -568,25 +591,35 @@ impl Systems {
     /// Lane l: G F = (2π/R)(x + q F⁽ⁿ⁾²) of eq. (10) of `members[l]` (see [`force_step`];
     /// lower triangle of G only), padded to n × n with the identity; an empty lane is the
     /// identity alone.
+    #[inline(always)]
     fn build(&mut self, net: &Network, radii: &[Real], members: &[Option<usize>; LANES], n: usize) {
-        for v in [
-            &mut self.rhs,
-            &mut self.angle,
-            &mut self.dir_x,
-            &mut self.dir_y,
-        ] {
-            v.resize(n, [0.0; LANES]);
+        // Grown only: a group of a smaller degree uses the first n (n × n) entries.
+        if self.rhs.len() < n {
+            for v in [
+                &mut self.rhs,
+                &mut self.angle,
+                &mut self.dir_x,
+                &mut self.dir_y,
+            ] {
+                v.resize(n, [0.0; LANES]);
+            }
+            self.m.resize(n * n, [0.0; LANES]);
         }
-        self.m.resize(n * n, [0.0; LANES]);
+        let (rhs, angle) = (&mut self.rhs[..n], &mut self.angle[..n]);
+        let (dir_x, dir_y) = (&mut self.dir_x[..n], &mut self.dir_y[..n]);
+        let m = &mut self.m[..n * n];
         let mut degree = [0; LANES];
         for (lane, &bubble) in members.iter().enumerate() {
             let slots = bubble.map_or(0..0, |b| net.slots(b));
-            degree[lane] = slots.len();
+            let deg = slots.len();
+            assert!(deg <= n);
+            degree[lane] = deg;
             let to_unit = bubble.map_or(0.0, |b| 2.0 * PI / radii[b]);
             for (row, s) in slots.enumerate() {
-                self.angle[row][lane] = net.slot_angle[s];
-                self.dir_x[row][lane] = net.slot_dir[s].x;
-                self.dir_y[row][lane] = net.slot_dir[s].y;
+                let (a, u) = net.slot_geometry(s);
+                angle[row][lane] = a;
+                dir_x[row][lane] = u.x;
+                dir_y[row][lane] = u.y;
                 let c = net.slot_contact[s] as usize;
                 let x = if net.slot_is_i[s] {
                     net.x_ij[c]
@@ -594,38 +627,41 @@ impl Systems {
                     net.x_ji[c]
                 };
                 let f_old = net.force[c];
-                self.rhs[row][lane] = (x + net.slot_q[s] * f_old * f_old) * to_unit;
+                rhs[row][lane] = (x + net.slot_q[s] * f_old * f_old) * to_unit;
             }
-            for row in degree[lane]..n {
-                self.rhs[row][lane] = 0.0;
+            for v in &mut rhs[deg..] {
+                v[lane] = 0.0;
             }
         }
         // Every lane at once (padding rows get numbers that are overwritten below).
         for row in 0..n {
-            let (ar, xr, yr) = (self.angle[row], self.dir_x[row], self.dir_y[row]);
+            let (ar, xr, yr) = (angle[row], dir_x[row], dir_y[row]);
             for col in 0..row {
-                let (ac, xc, yc) = (self.angle[col], self.dir_x[col], self.dir_y[col]);
-                let e = &mut self.m[row * n + col];
+                let (ac, xc, yc) = (angle[col], dir_x[col], dir_y[col]);
+                let e = &mut m[row * n + col];
                 for l in 0..LANES {
                     let (u, v) = (Vec2::new(xr[l], yr[l]), Vec2::new(xc[l], yc[l]));
                     e[l] = -g_from_angle(ar[l] - ac[l], u, v);
                 }
             }
-            self.m[row * n + row] = [G_ABS_MAX; LANES]; // −g(0) = 3/2
+            m[row * n + row] = [G_ABS_MAX; LANES]; // −g(0) = 3/2
         }
         for (lane, &deg) in degree.iter().enumerate() {
             for row in deg..n {
                 for col in 0..row {
-                    self.m[row * n + col][lane] = 0.0;
+                    m[row * n + col][lane] = 0.0;
                 }
-                self.m[row * n + row][lane] = 1.0;
+                m[row * n + row][lane] = 1.0;
             }
         }
     }
 }
 
 /// The damped forces of eq. (14) from lane `lane` of the solution of [`solve_ldlt`] into
-/// `net.f_i` / `net.f_j`, or the failure of `bubble`.
+/// `net.f_i` / `net.f_j`, and step 4's nomination of `bubble`: its contact with the most
+/// negative of these forces (the first in slot order among equals), if any is negative. Or
+/// the failure of `bubble`.
+#[inline(always)]
 fn store_forces(
     net: &mut Network,
     bubble: usize,
@@ -633,7 +669,7 @@ fn store_forces(
     f: &[Lanes],
     lane: usize,
     damping: Real,
-) -> Result<(), SolveFailure> {
+) -> Result<Option<usize>, SolveFailure> {
     let slots = net.slots(bubble);
     let non_finite = |row: usize| SolveFailure::NonFinite {
         bubble,
@@ -649,6 +685,7 @@ fn store_forces(
         }
         LaneSolve::Singular(Some(row)) | LaneSolve::NonFinite(row) => return Err(non_finite(row)),
     }
+    let mut worst: Option<(usize, Real)> = None;
     for (row, s) in slots.clone().enumerate() {
         let c = net.slot_contact[s] as usize;
         let f = damping * f[row][lane] + (1.0 - damping) * net.force[c];
@@ -660,12 +697,16 @@ fn store_forces(
         } else {
             net.f_j[c] = f;
         }
+        if f < 0.0 && worst.is_none_or(|(_, w)| f < w) {
+            worst = Some((c, f));
+        }
     }
-    Ok(())
+    Ok(worst.map(|(c, _)| c))
 }
 
-/// Step 3 for every bubble: forces into `net.f_i` / `net.f_j`; on failure that of the
-/// first failing bubble in index order.
+/// Step 3 for every bubble: forces into `net.f_i` / `net.f_j`, and step 4's nominations
+/// into `net.remove` (cleared here); on failure that of the first failing bubble in index
+/// order. Returns how many bubbles nominated a contact.
 ///
 /// Eq. (10) with the lagged quadratic term, M F = x + q F⁽ⁿ⁾², is solved as
 /// G F = (2π/R_i)(x + q F⁽ⁿ⁾²) with G\[s,t\] = −g(θ_s − θ_t) = −(2π/R_i) M\[s,t\]. G is symmetric
@@ -676,21 +717,57 @@ fn store_forces(
 /// singular case of two contacts in the same direction.
 ///
 /// Consecutive bubbles with contacts go [`LANES`] at a time into the lanes of one
-/// [`solve_ldlt`], padded to the largest degree among them.
+/// [`solve_ldlt`], padded to the largest degree among them. Up to ten contacts the group is
+/// built and solved by a copy of the code compiled for that size (loops unrolled, no bounds
+/// checks); the arithmetic is the same, in the same order.
 fn force_step(
     net: &mut Network,
     radii: &[Real],
     damping: Real,
     sys: &mut Systems,
-) -> Result<(), SolveFailure> {
+) -> Result<usize, SolveFailure> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2 (checked just above).
+        return unsafe { force_step_avx2(net, radii, damping, sys) };
+    }
+    force_step_body(net, radii, damping, sys)
+}
+
+/// [`force_step`] compiled for AVX2, used where the processor has it: the four lanes of
+/// [`solve_ldlt`] and of the g-entries in one register. The same operations (no fused
+/// multiply–add), so the same numbers (test `avx2_step_3_gives_the_same_numbers`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn force_step_avx2(
+    net: &mut Network,
+    radii: &[Real],
+    damping: Real,
+    sys: &mut Systems,
+) -> Result<usize, SolveFailure> {
+    force_step_body(net, radii, damping, sys)
+}
+
+/// The body of [`force_step`].
+#[inline(always)]
+fn force_step_body(
+    net: &mut Network,
+    radii: &[Real],
+    damping: Real,
+    sys: &mut Systems,
+) -> Result<usize, SolveFailure> {
+    let bubbles = radii.len();
     let tiny = SINGULAR_PIVOT * G_ABS_MAX;
+    net.remove.clear();
+    net.remove.resize(net.len(), false);
+    let mut nominations = 0;
     let mut next = 0;
-    while next < radii.len() {
+    while next < bubbles {
         // The next LANES bubbles with contacts (fewer at the end).
         let mut members = [None; LANES];
         let mut degree = [0; LANES];
         let mut count = 0;
-        while next < radii.len() && count < LANES {
+        while next < bubbles && count < LANES {
             let deg = net.slots(next).len();
             if deg > 0 {
                 members[count] = Some(next);
@@ -700,18 +777,47 @@ fn force_step(
             next += 1;
         }
         let n = degree.iter().copied().max().unwrap_or(0);
-        if n == 0 {
-            continue;
+        macro_rules! sized {
+            ($($k:literal)*) => {
+                match n {
+                    0 => 0,
+                    $($k => solve_group(net, radii, &members, &degree, $k, damping, tiny, sys)?,)*
+                    _ => solve_group(net, radii, &members, &degree, n, damping, tiny, sys)?,
+                }
+            };
         }
-        sys.build(net, radii, &members, n);
-        let solves = solve_ldlt(&mut sys.m, &mut sys.rhs, n, &degree, tiny);
-        for (lane, &bubble) in members.iter().enumerate() {
-            if let Some(bubble) = bubble {
-                store_forces(net, bubble, solves[lane], &sys.rhs, lane, damping)?;
+        nominations += sized!(1 2 3 4 5 6 7 8 9 10);
+    }
+    Ok(nominations)
+}
+
+/// Steps 3 and 4 for one group of [`force_step`] (n × n systems); how many of its bubbles
+/// nominated a contact.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn solve_group(
+    net: &mut Network,
+    radii: &[Real],
+    members: &[Option<usize>; LANES],
+    degree: &[usize; LANES],
+    n: usize,
+    damping: Real,
+    tiny: Real,
+    sys: &mut Systems,
+) -> Result<usize, SolveFailure> {
+    sys.build(net, radii, members, n);
+    let solves = solve_ldlt(&mut sys.m[..n * n], &mut sys.rhs[..n], n, degree, tiny);
+    let mut nominations = 0;
+    for (lane, &bubble) in members.iter().enumerate() {
+        if let Some(bubble) = bubble {
+            let rhs = &sys.rhs[..n];
+            if let Some(c) = store_forces(net, bubble, solves[lane], rhs, lane, damping)? {
+                net.remove[c] = true;
+                nominations += 1;
             }
         }
     }
-    Ok(())
+    Ok(nominations)
 }
 
 pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
@@ -731,6 +837,12 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
     let mut pos = foam.positions().to_vec();
     let mut net = Network::from_store(&foam.contacts);
     let mut list = NeighbourList::new(params.skin);
+    // The centres and the margin of the list's last build, whether no update since found a
+    // centre re-imaged, and the largest squared displacement of a centre since that build.
+    let mut list_reference: Vec<Vec2> = Vec::with_capacity(n);
+    let mut list_margin = 0.0;
+    let mut list_clean = false;
+    let mut moved_sq: Real = 0.0;
     let mut bulge = vec![0.0; n];
     let mut net_force = vec![Vec2::ZERO; n];
     // Σ_k |F_ik| per bubble: of the starting forces, then of step 6.
@@ -752,7 +864,7 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         if !net.indexed {
             net.index(&radii);
         }
-        if let Err(c) = net.refresh_geometry(&bx, &pos) {
+        if let Err(c) = net.deformation_displacement(&bx, &pos, &radii) {
             outcome.stop = StopReason::NonFinite {
                 what: format!(
                     "centre distance of bubbles {} and {} (coinciding or non-finite centres)",
@@ -761,12 +873,6 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
             };
             failed = true;
             break;
-        }
-        for c in 0..net.len() {
-            let (ri, rj) = (radii[net.i[c] as usize], radii[net.j[c] as usize]);
-            let delta = (ri - net.x_ij[c] + rj - net.x_ji[c]) - net.distance[c];
-            net.x_ij[c] += rj / (ri + rj) * delta;
-            net.x_ji[c] += ri / (ri + rj) * delta;
         }
 
         // 2. New contacts from eq. (17). Σ_k |F_ik| is that of step 6 of the previous
@@ -782,7 +888,25 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
             failed = true;
             break;
         }
-        list.update(&bx, &pos, &radii, margin);
+        // The list's own check (every centre's minimum-image displacement since its build,
+        // with two divisions and two roundings per bubble) is skipped while the largest
+        // displacement from step 7 shows that every centre is within half the skin:
+        // 2 max|Δ| + (margin − margin at build) ≤ skin. The list would then keep its pairs,
+        // and since centres are not wrapped and every |Δ| is below a quarter of the box, no
+        // image shift would change either (`list_clean`: none did since the build).
+        let budget = list.skin() - (margin - list_margin);
+        let within = list_clean
+            && budget >= 0.0
+            && budget <= 0.5 * bx.min_side()
+            && moved_sq <= 0.25 * budget * budget;
+        if !within {
+            list_clean = list.update(&bx, &pos, &radii, margin);
+            if list_clean {
+                list_reference.clear();
+                list_reference.extend_from_slice(&pos);
+                list_margin = margin;
+            }
+        }
         new_contacts.clear();
         let mut k = 0;
         for p in list.pairs() {
@@ -821,48 +945,31 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         outcome.contact_changes += new_contacts.len();
         if !net.indexed {
             net.index(&radii);
-            for c in 0..net.len() {
-                net.set_slot_geometry(c);
-            }
         }
 
-        // 3. (A) eq. (10) per bubble, lagged quadratic term, damping eq. (14).
-        if let Err(failure) = force_step(&mut net, &radii, damping, &mut systems) {
-            outcome.stop = StopReason::NonFinite {
-                what: match failure {
-                    SolveFailure::Singular { bubble, degree } => format!(
-                        "eq. (10) matrix of bubble {bubble} ({degree} contacts) is singular"
-                    ),
-                    SolveFailure::NonFinite { bubble, partner } => format!(
-                        "force of bubble {bubble} at its contact with bubble {partner} (eq. 10)"
-                    ),
-                },
-            };
-            failed = true;
-            break;
-        }
-
-        // 4. Negative forces: each bubble nominates its most negative own force.
-        net.remove.clear();
-        net.remove.resize(net.len(), false);
-        for bubble in 0..n {
-            let mut worst: Option<(usize, Real)> = None;
-            for s in net.slots(bubble) {
-                let c = net.slot_contact[s] as usize;
-                let f = if net.slot_is_i[s] {
-                    net.f_i[c]
-                } else {
-                    net.f_j[c]
+        // 3. (A) eq. (10) per bubble, lagged quadratic term, damping eq. (14); and 4.
+        // Negative forces: each bubble nominates its most negative own force, as soon as
+        // its solve has produced them.
+        let nominations = match force_step(&mut net, &radii, damping, &mut systems) {
+            Ok(nominations) => nominations,
+            Err(failure) => {
+                outcome.stop = StopReason::NonFinite {
+                    what: match failure {
+                        SolveFailure::Singular { bubble, degree } => format!(
+                            "eq. (10) matrix of bubble {bubble} ({degree} contacts) is singular"
+                        ),
+                        SolveFailure::NonFinite { bubble, partner } => format!(
+                            "force of bubble {bubble} at its contact with bubble {partner} (eq. 10)"
+                        ),
+                    },
                 };
-                if f < 0.0 && worst.is_none_or(|(_, w)| f < w) {
-                    worst = Some((c, f));
-                }
+                failed = true;
+                break;
             }
-            if let Some((c, _)) = worst {
-                net.remove[c] = true;
-            }
+        };
+        if nominations > 0 {
+            outcome.contact_changes += net.compact();
         }
-        outcome.contact_changes += net.compact();
 
         // 5. (C) eq. (12), and the sums of step 6 (eq. 13) in the same pass.
         let mut residual: Real = 0.0;
@@ -881,7 +988,12 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         outcome.action_reaction_residual = residual;
 
         // 6. Check: largest net force, eq. (13).
-        let fmax = net_force.iter().map(|f| f.length()).fold(0.0, Real::max);
+        // The largest |N_i|² first: sqrt is monotonic, so this is the largest |N_i|.
+        let fmax = net_force
+            .iter()
+            .map(|f| f.length_squared())
+            .fold(0.0, Real::max)
+            .sqrt();
         if !fmax.is_finite() {
             outcome.stop = StopReason::NonFinite {
                 what: "net force (eq. 13)".into(),
@@ -904,9 +1016,12 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
             break;
         }
 
-        // 7. (D) eq. (16).
-        for (p, f) in pos.iter_mut().zip(&net_force) {
+        // 7. (D) eq. (16), and the largest squared displacement since the neighbour list's
+        // build.
+        moved_sq = 0.0;
+        for ((p, f), r) in pos.iter_mut().zip(&net_force).zip(&list_reference) {
             *p += step * *f;
+            moved_sq = moved_sq.max((*p - *r).length_squared());
         }
         if outcome.iterations >= params.max_iterations {
             outcome.stop = StopReason::IterationCap;
@@ -1050,6 +1165,59 @@ mod tests {
         assert_eq!(out[1], LaneSolve::Singular(None));
         assert_eq!(out[2], LaneSolve::Singular(Some(1)));
         assert_eq!(out[3], LaneSolve::Solved);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_step_3_gives_the_same_numbers() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        // Eleven bubbles at scattered centres, most pairs in contact: degrees 6–8, so lanes
+        // of degree 6 and 7 are padded in the 8 × 8 systems, and the last group has an
+        // empty lane.
+        let radii: Vec<Real> = (0..11).map(|k| 0.8 + 0.04 * k as Real).collect();
+        let pos: Vec<Vec2> = (0..11)
+            .map(|k| {
+                let t = 2.3 * k as Real;
+                (1.0 + 0.13 * k as Real) * Vec2::new(t.cos(), t.sin())
+            })
+            .collect();
+        let network = || {
+            let mut net = Network::default();
+            for i in 0..11 {
+                for j in i + 1..11 {
+                    if (3 * i + 5 * j) % 7 < 5 {
+                        let u = (pos[j] - pos[i]).normalize();
+                        net.i.push(i as u32);
+                        net.j.push(j as u32);
+                        net.shift.push(IVec2::ZERO);
+                        net.normal.push(u);
+                        net.angle.push(direction_angle(u));
+                        net.distance.push(pos[i].distance(pos[j]));
+                        net.force.push(0.02 * (i + j) as Real - 0.1);
+                        net.x_ij.push(0.01 * i as Real);
+                        net.x_ji.push(0.003 * j as Real - 0.01);
+                        net.f_i.push(0.0);
+                        net.f_j.push(0.0);
+                    }
+                }
+            }
+            net.index(&radii);
+            net
+        };
+        let (mut plain, mut avx2) = (network(), network());
+        let (mut sys_plain, mut sys_avx2) = (Systems::default(), Systems::default());
+        let nominated = force_step_body(&mut plain, &radii, 0.9, &mut sys_plain).ok();
+        // SAFETY: the processor has AVX2 (checked above).
+        let nominated_avx2 = unsafe { force_step_avx2(&mut avx2, &radii, 0.9, &mut sys_avx2) }.ok();
+        assert!(nominated.is_some());
+        assert_eq!(nominated, nominated_avx2);
+        assert_eq!(plain.remove, avx2.remove);
+        for (a, b) in [(&plain.f_i, &avx2.f_i), (&plain.f_j, &avx2.f_j)] {
+            let bits = |v: &[Real]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(a), bits(b));
+        }
     }
 
     #[test]
