@@ -295,7 +295,10 @@ pub fn relax_observed(
         Scheme::Fire | Scheme::Newton => in_cell_order(foam, |work| {
             fire::relax(work, params, params.scheme == Scheme::Newton, observe)
         }),
-        Scheme::Paper => (paper::relax(foam, params), ForceSolveWork::default()),
+        Scheme::Paper => (
+            paper::relax(foam, params, observe),
+            ForceSolveWork::default(),
+        ),
     };
     let end = contact_keys(foam);
     let conditions = crate::equilibrium::check(foam);
@@ -400,7 +403,39 @@ fn count_missing<T: Ord>(a: &[T], b: &[T]) -> usize {
 
 #[cfg(test)]
 mod tests {
-    use super::count_missing;
+    use super::*;
+
+    #[test]
+    fn an_observer_sees_every_iteration_and_can_stop_each_scheme() {
+        for scheme in Scheme::ALL {
+            let mut foam = crate::generate::random_unjammed(30, 0.2, 0.25, 2).unwrap();
+            foam.set_liquid_fraction(0.17).unwrap();
+            let params = SolverParams {
+                scheme,
+                ..SolverParams::default()
+            };
+            let mut seen = Vec::new();
+            let report = relax_observed(&mut foam, &params, &mut |p| {
+                seen.push(p.iterations);
+                assert!(p.max_net_force.is_finite() && p.max_net_force > 0.0);
+                if p.iterations >= 5 {
+                    Control::Stop
+                } else {
+                    Control::Continue
+                }
+            });
+            assert_eq!(report.stop, StopReason::Interrupted, "{scheme}");
+            assert!(!report.converged);
+            assert_eq!(report.iterations, *seen.last().unwrap(), "{scheme}");
+            assert!(seen.windows(2).all(|w| w[0] < w[1]), "{scheme}: {seen:?}");
+            // The iterate reached is a state like any other: relaxing it again converges
+            // (the paper's scheme does not settle jammed foams; physics notes, Reference 4).
+            if scheme != Scheme::Paper {
+                let again = relax(&mut foam, &params);
+                assert!(again.converged, "{scheme}: {}", again.stop);
+            }
+        }
+    }
 
     #[test]
     fn count_missing_is_the_set_difference() {

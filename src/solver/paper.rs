@@ -97,7 +97,7 @@
 //!
 //! [`direction_angle`]: crate::morse_witten::direction_angle
 
-use super::{SchemeOutcome, SolverParams, StopReason};
+use super::{Control, Progress, SchemeOutcome, SolverParams, StopReason};
 use crate::contacts::ContactStore;
 use crate::foam::Foam;
 use crate::grid::NeighbourList;
@@ -820,7 +820,11 @@ fn solve_group(
     Ok(nominations)
 }
 
-pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
+pub(crate) fn relax(
+    foam: &mut Foam,
+    params: &SolverParams,
+    observe: &mut dyn FnMut(&Progress) -> Control,
+) -> SchemeOutcome {
     let n = foam.len();
     let bx = *foam.periodic_box();
     let radii = foam.radii().to_vec();
@@ -1013,6 +1017,14 @@ pub(crate) fn relax(foam: &mut Foam, params: &SolverParams) -> SchemeOutcome {
         }
         if fmax < params.tolerances.net_force {
             outcome.stop = StopReason::Converged;
+            break;
+        }
+        let progress = Progress {
+            iterations: outcome.iterations,
+            max_net_force: fmax,
+        };
+        if observe(&progress) == Control::Stop {
+            outcome.stop = StopReason::Interrupted;
             break;
         }
 
