@@ -81,7 +81,7 @@ impl Bubbles {
         self.radii.iter().copied().fold(0.0, Real::max)
     }
 
-    /// Mean radius <R>, the length unit R0 of the normalised energy (eq. 18).
+    /// Mean radius ⟨R⟩, the length unit R0 of the normalised energy (eq. 18).
     pub fn mean_radius(&self) -> Real {
         self.radii.iter().sum::<Real>() / self.len() as Real
     }
@@ -94,7 +94,7 @@ impl Bubbles {
             .sum()
     }
 
-    /// Polydispersity as the coefficient of variation std(R)/<R> (population std):
+    /// Polydispersity as the coefficient of variation std(R)/⟨R⟩ (population std):
     /// the number users set (see the physics notes).
     pub fn polydispersity_cv(&self) -> Real {
         let n = self.len() as Real;
@@ -103,7 +103,7 @@ impl Bubbles {
         var.sqrt() / mean
     }
 
-    /// The paper's printed formula sqrt(<R²>/<R>²) − 1, reported beside the CV.
+    /// The paper's printed formula sqrt(⟨R²⟩/⟨R⟩²) − 1, reported beside the CV.
     pub fn polydispersity_paper(&self) -> Real {
         let n = self.len() as Real;
         let mean = self.mean_radius();

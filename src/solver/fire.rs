@@ -20,7 +20,7 @@
 //! step, whose iteration count grows far more slowly with N and near jamming.
 //!
 //! The `newton` scheme (`--scheme newton`) runs the same loop and, before a FIRE step, tries a
-//! Newton step on the current contact network ([`super::newton`]): accepted if it shrinks
+//! Newton step on the current contact network (`solver::newton`): accepted if it shrinks
 //! |N|₂ by at least a fifth, within a trust region (no bubble moves more than 0.01 R0, and not
 //! past the first new contact). In a jammed foam whose network the compression step did not
 //! change, two to four Newton steps replace hundreds of FIRE steps; where Newton fails (a

@@ -34,7 +34,7 @@ pub enum Scheme {
     #[default]
     Fire,
     /// As [`Scheme::Fire`], with Newton steps on the current contact network
-    /// ([`newton`]) wherever they reduce the net force; FIRE only where they do not. Fewer
+    /// (`solver::newton`) wherever they reduce the net force; FIRE only where they do not. Fewer
     /// iterations, and faster at tolerances of 1e-7 γ and below.
     Newton,
 }

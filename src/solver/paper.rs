@@ -35,7 +35,7 @@
 //!    one negative force is eliminated for each bubble" is read as one nomination per bubble.
 //! 5. **(C) action–reaction, eq. (12).** F_ij and F_ji are replaced by their average. The
 //!    largest |F_ij − F_ji| before averaging is kept (it is
-//!    [`SchemeOutcome::action_reaction_residual`] of the last iteration).
+//!    `action_reaction_residual` of the report of the last iteration).
 //! 6. **Check, section 4.3.** The largest net force of eq. (13) below
 //!    `params.tolerances.net_force` stops the solve as [`StopReason::Converged`] (before any
 //!    move). [`super::relax`] then runs the full check of every condition and downgrades this to
