@@ -29,7 +29,7 @@
 
 use super::forces::{ForceSolveFailure, ForceSolveSettings, ForceSolveWork, ForceSolver};
 use super::newton::NewtonStep;
-use super::{Control, Progress, SchemeOutcome, SolverParams, StopReason};
+use super::{stop_asked, Control, Progress, SchemeOutcome, SolverParams, StopReason};
 use crate::contacts::ContactStore;
 use crate::foam::Foam;
 use crate::grid::NeighbourList;
@@ -443,11 +443,7 @@ pub(crate) fn relax(
             };
             break;
         }
-        let progress = Progress {
-            iterations: outcome.iterations,
-            max_net_force: fmax,
-        };
-        if observe(&progress) == Control::Stop {
+        if stop_asked(observe, outcome.iterations, fmax) {
             outcome.stop = StopReason::Interrupted;
             break;
         }

@@ -274,6 +274,19 @@ pub enum Control {
     Stop,
 }
 
+/// Show the observer where a scheme stands; true if it asks to stop.
+pub(crate) fn stop_asked(
+    observe: &mut dyn FnMut(&Progress) -> Control,
+    iterations: usize,
+    max_net_force: Real,
+) -> bool {
+    let progress = Progress {
+        iterations,
+        max_net_force,
+    };
+    observe(&progress) == Control::Stop
+}
+
 /// Relax `foam` towards equilibrium with `params`. The foam is updated in place; on failure
 /// it holds the last good state, and the report says why it stopped.
 pub fn relax(foam: &mut Foam, params: &SolverParams) -> SolveReport {

@@ -97,7 +97,7 @@
 //!
 //! [`direction_angle`]: crate::morse_witten::direction_angle
 
-use super::{Control, Progress, SchemeOutcome, SolverParams, StopReason};
+use super::{stop_asked, Control, Progress, SchemeOutcome, SolverParams, StopReason};
 use crate::contacts::ContactStore;
 use crate::foam::Foam;
 use crate::grid::NeighbourList;
@@ -1019,11 +1019,7 @@ pub(crate) fn relax(
             outcome.stop = StopReason::Converged;
             break;
         }
-        let progress = Progress {
-            iterations: outcome.iterations,
-            max_net_force: fmax,
-        };
-        if observe(&progress) == Control::Stop {
+        if stop_asked(observe, outcome.iterations, fmax) {
             outcome.stop = StopReason::Interrupted;
             break;
         }
