@@ -63,15 +63,10 @@ use crate::space::PeriodicBox;
 pub fn cell_order(bx: &PeriodicBox, positions: &[Vec2], side: Real) -> Vec<u32> {
     let nx = (bx.lx() / side).floor().max(1.0) as usize;
     let ny = (bx.ly() / side).floor().max(1.0) as usize;
-    let cell = |p: Vec2| {
-        let w = bx.wrap(p);
-        let cx = ((w.x / bx.lx() * nx as Real) as usize).min(nx - 1);
-        let cy = ((w.y / bx.ly() * ny as Real) as usize).min(ny - 1);
-        cy * nx + cx
-    };
-    let mut order: Vec<u32> = (0..positions.len() as u32).collect();
-    order.sort_by_key(|&b| (cell(positions[b as usize]), b));
-    order
+    // The grid's own binning: a counting sort by cell, stable in the index.
+    let mut grid = CellGrid::new();
+    grid.bin(bx, positions, nx, ny);
+    grid.members
 }
 
 /// A pair that may interact: bubble `i` and the image `shift` of bubble `j`, `i < j`.
