@@ -71,6 +71,7 @@ use crate::contacts::ContactStore;
 use crate::equilibrium::Tolerances;
 use crate::foam::Foam;
 use crate::math::{IVec2, Real, Vec2};
+use crate::solver::forces::ForceSolveWork;
 use crate::solver::{FireParams, PaperParams, Scheme, SolveReport, SolverParams};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::Path;
@@ -291,7 +292,7 @@ pub struct StateRecord {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contacts_removed: Option<usize>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub force_solve_work: Option<ForceSolveWorkRecord>,
+    pub force_solve_work: Option<ForceSolveWork>,
     #[serde(default = "nan", deserialize_with = "nullable")]
     pub polydispersity_cv: Real,
     #[serde(default = "nan", deserialize_with = "nullable")]
@@ -316,14 +317,6 @@ pub struct StateRecord {
     pub seed: Option<u64>,
     #[serde(default)]
     pub command: Option<String>,
-}
-
-/// [`crate::solver::SolveReport::force_work`] as written.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct ForceSolveWorkRecord {
-    pub solves: usize,
-    pub newton_iterations: usize,
-    pub cg_iterations: usize,
 }
 
 impl StateRecord {
@@ -404,13 +397,7 @@ impl StateRecord {
             n_rattlers: Some(f.len() - coord.nonrattlers),
             contacts_added: report.map(|r| r.contacts_added),
             contacts_removed: report.map(|r| r.contacts_removed),
-            force_solve_work: report.filter(|r| r.force_work.solves > 0).map(|r| {
-                ForceSolveWorkRecord {
-                    solves: r.force_work.solves,
-                    newton_iterations: r.force_work.newton_iterations,
-                    cg_iterations: r.force_work.cg_iterations,
-                }
-            }),
+            force_solve_work: report.map(|r| r.force_work).filter(|w| w.solves > 0),
             polydispersity_cv: bubbles.polydispersity_cv(),
             polydispersity_paper: bubbles.polydispersity_paper(),
             box_sides: [f.periodic_box().lx(), f.periodic_box().ly()],

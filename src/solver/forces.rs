@@ -63,8 +63,9 @@ pub struct ForceSolveStats {
     pub residual: Real,
 }
 
-/// Work of many force solves, summed (what a relaxation reports).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+/// Work of many force solves, summed (what a relaxation reports, and state files write as
+/// `force_solve_work`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct ForceSolveWork {
     /// Successful force solves.
     pub solves: usize,
