@@ -541,13 +541,16 @@ fn a_relaxation_stopped_by_sigint_writes_the_state_it_reached_and_continues_from
             "start.xyz",
         ],
     );
-    // Compressed from 0.2 to 0.16 in one relaxation: about 4000 FIRE steps, seconds.
+    // Compressed from 0.2 to 0.16 in one relaxation to 1e-10 γ: about 4000 FIRE steps to
+    // the default 1e-4 alone (9 s here), so the signal arrives mid-run on any machine.
     let child = Command::new(BIN)
         .args([
             "relax",
             "start.xyz",
             "--phi",
             "0.16",
+            "--tolerance",
+            "1e-10",
             "--threads",
             "1",
             "-o",
@@ -581,6 +584,8 @@ fn a_relaxation_stopped_by_sigint_writes_the_state_it_reached_and_continues_from
             "out.json",
             "--phi",
             "0.16",
+            "--tolerance",
+            "1e-10",
             "--max-iterations",
             "3",
             "-o",
