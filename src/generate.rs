@@ -1,5 +1,5 @@
-//! Starting configurations: the ordered hexagonal foam, random unjammed polydisperse foams
-//! and polydisperse packings at the jamming point.
+//! Starting configurations: the ordered hexagonal foam, random unjammed polydisperse foams,
+//! soft-disk packings at a given φ and polydisperse packings at the jamming point.
 //!
 //! - [`hexagonal`]: monodisperse bubbles (R = 1) on a triangular lattice in a box of
 //!   `cols × rows` sites, Lx = cols d, Ly = rows d √3/2 (rows even), spacing d set by the
@@ -15,6 +15,10 @@
 //!   at least 1e-3 R0 apart (the inflation buys that gap without chasing the last overlaps
 //!   of a floppy packing). This works for any φ comfortably above jamming (liquid fraction
 //!   ≳ 0.17 for these distributions). Deterministic for a seed.
+//! - [`soft_disk_packing_in`]: the jammed start at a given φ below that reach — the same
+//!   radii and box, uniformly random centres at φ, the soft-disk energy ½ Σ (1 − d/σ)² of
+//!   O'Hern et al. (below) minimised by FIRE to a largest net force of
+//!   [`PACKING_FORCE_TOLERANCE`]; relaxed at φ it becomes a Morse–Witten foam.
 //! - [`jammed_packing`]: soft disks at the jamming point by the protocol of O'Hern, Silbert,
 //!   Liu & Nagel, PRE 68, 011306 (2003): pair energy V = ½ (1 − d/(R_i + R_j))², energy
 //!   minimised by FIRE ([`soft_disk_minimise`]), compressed while unjammed and decompressed
@@ -726,6 +730,78 @@ pub fn jammed_packing(
             fire_steps,
         },
         foam,
+    })
+}
+
+/// Largest net force (ε/R0 with ε = 1) at which [`soft_disk_packing_in`] ends its soft-disk
+/// minimisation. Measured on the 10⁴-bubble packing at φ = 0.14 (CV 0.2, seed 1) relaxed
+/// from it by the default solver (BENCHMARKS.md, "Jammed starts"): 1e-4 → 3783 soft-disk
+/// steps, then 13 182 FIRE steps of the Morse–Witten relaxation; 1e-5 → 11 088 and 5903;
+/// 1e-6 → 39 088 and 6329. Below 1e-5 the soft disks cost more and the foam gains nothing.
+pub const PACKING_FORCE_TOLERANCE: Real = 1e-5;
+
+/// A soft-disk packing at a given liquid fraction and what it is.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SoftPacking {
+    /// The packing: the bubbles at the minimised soft-disk positions, box at the target φ.
+    pub foam: Foam,
+    /// How the minimisation ended.
+    pub minimum: SoftDiskMinimum,
+    /// Largest overlap 1 − d/(R_i + R_j).
+    pub max_overlap: Real,
+    /// Overlapping pairs.
+    pub contacts: usize,
+    /// Disks left with fewer than 3 contacts when such disks are removed recursively.
+    pub rattlers: usize,
+}
+
+/// A packing of `n` soft disks at liquid fraction `phi` — the start of a jammed foam, for
+/// any φ, where [`random_unjammed_in`] needs φ ≳ 0.17. Radii, box and seed use as in
+/// [`random_unjammed_in`] (so the bubbles are the same for a seed); the centres are
+/// uniformly random in the box at φ, and the soft-disk energy V = Σ ½ (1 − d/σ)² of
+/// O'Hern et al. (PRE 68, 011306 (2003), eq. 1) is minimised by FIRE
+/// ([`soft_disk_minimise`]) until the largest net force is below
+/// [`PACKING_FORCE_TOLERANCE`] (above jamming, where the disks part, that leaves overlaps
+/// of at most ~1e-4 of σ), no pair overlaps, or V/N ≤ 1e-16. This is their protocol at
+/// fixed φ without the bisection for φ_J. Below jamming the disks overlap by up to a few
+/// percent of σ, so the foam is not a Morse–Witten equilibrium; relaxing it at the same φ
+/// makes one (tested at φ = 0.14 and 0.13; at 0.12 a soft-disk overlap can exceed the
+/// validity limit of eq. (10), so drier foams are stepped down from 0.14). Deterministic
+/// for a seed.
+pub fn soft_disk_packing_in(
+    n: usize,
+    cv: Real,
+    phi: Real,
+    aspect: Real,
+    seed: u64,
+) -> Result<SoftPacking, GenerateError> {
+    if !(phi > 0.0 && phi < 1.0) {
+        return Err(FoamError::BadLiquidFraction(phi).into());
+    }
+    check_aspect(aspect)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let radii = lognormal_radii(n, cv, &mut rng)?;
+    let disk_area: Real = radii.iter().map(|r| PI * r * r).sum();
+    let (lx, ly) = box_sides(disk_area / (1.0 - phi), aspect);
+    check_fits(lx, ly, &radii)?;
+    let bx = PeriodicBox::new(lx, ly).map_err(FoamError::from)?;
+    let mut pos: Vec<Vec2> = (0..n)
+        .map(|_| Vec2::new(rng.random::<Real>() * lx, rng.random::<Real>() * ly))
+        .collect();
+    let protocol = JammingProtocol {
+        force_tolerance: PACKING_FORCE_TOLERANCE,
+        ..JammingProtocol::default()
+    };
+    let minimum = soft_disk_minimise(&bx, &mut pos, &radii, &protocol)?;
+    let pos: Vec<Vec2> = pos.iter().map(|p| bx.wrap(*p)).collect();
+    let (contacts, rattlers, _, max_overlap) = contact_census(&bx, &pos, &radii);
+    let foam = Foam::new(bx, Bubbles::new(pos, radii).map_err(FoamError::from)?)?;
+    Ok(SoftPacking {
+        foam,
+        minimum,
+        max_overlap,
+        contacts,
+        rattlers,
     })
 }
 

@@ -1,15 +1,17 @@
-//! `generate`: boxes of any aspect ratio, and packings at the jamming point by the protocol
-//! of O'Hern, Silbert, Liu & Nagel, PRE 68, 011306 (2003).
+//! `generate`: boxes of any aspect ratio, packings at the jamming point by the protocol of
+//! O'Hern, Silbert, Liu & Nagel, PRE 68, 011306 (2003), and soft-disk packings at a given φ.
 //!
 //! The soft-disk energy, contacts and rattlers are recomputed here by brute force over all
 //! pairs (minimum image), independently of the library's neighbour search.
 
+use mwfoam::equilibrium::{check, Tolerances};
 use mwfoam::foam::{Foam, FoamError};
 use mwfoam::generate::{
-    jammed_packing, random_unjammed, random_unjammed_in, soft_disk_minimise, GenerateError,
-    JammedPacking, JammingProtocol, SoftDiskStop,
+    jammed_packing, random_unjammed, random_unjammed_in, soft_disk_minimise, soft_disk_packing_in,
+    GenerateError, JammedPacking, JammingProtocol, SoftDiskStop, PACKING_FORCE_TOLERANCE,
 };
 use mwfoam::math::{Real, Vec2};
+use mwfoam::solver::{relax, SolverParams, StopReason};
 use mwfoam::space::PeriodicBox;
 use std::f64::consts::PI;
 
@@ -419,4 +421,190 @@ fn ensemble_mean_packing_fraction_is_near_0_84() {
         .collect();
     let mean = phis.iter().sum::<Real>() / phis.len() as Real;
     assert!((mean - 0.842).abs() < 0.01, "mean φ_J = {mean}: {phis:?}");
+}
+
+/// Largest soft-disk net force on a disk, by brute force over all pairs (minimum image):
+/// F_i = Σ_j (1 − d/σ)/σ · (x_i − x_j)/d over overlapping pairs (O'Hern et al. eq. 1).
+fn brute_max_force(bx: &PeriodicBox, pos: &[Vec2], radii: &[Real]) -> Real {
+    let mut force = vec![Vec2::ZERO; pos.len()];
+    for i in 0..pos.len() {
+        for j in i + 1..pos.len() {
+            let d = bx.min_image(pos[i], pos[j]);
+            let dist = d.length();
+            let sigma = radii[i] + radii[j];
+            if dist < sigma {
+                let f = (1.0 - dist / sigma) / sigma * d / dist;
+                force[i] -= f;
+                force[j] += f;
+            }
+        }
+    }
+    force.iter().map(|f| f.length()).fold(0.0, Real::max)
+}
+
+/// A packing at φ = 0.14, far below the unjammed generator's reach: the bubbles of the
+/// unjammed generator for the seed, the box at exactly φ, a soft-disk force balance checked
+/// by brute force, jammed (its V/N is ~10¹¹ times the jamming threshold), deterministic.
+#[test]
+fn soft_disk_packing_is_a_jammed_force_balance_at_the_given_phi() {
+    let p = soft_disk_packing_in(300, 0.2, 0.14, 1.0, 5).unwrap();
+    let f = &p.foam;
+    assert!((f.liquid_fraction() - 0.14).abs() < 1e-12);
+    assert_eq!(
+        f.radii(),
+        random_unjammed(300, 0.2, 0.2, 5).unwrap().radii()
+    );
+    let force = brute_max_force(f.periodic_box(), f.positions(), f.radii());
+    assert!(force <= PACKING_FORCE_TOLERANCE, "largest force {force:e}");
+    assert!(
+        (force / p.minimum.max_force - 1.0).abs() < 1e-6,
+        "{force} vs {:?}",
+        p.minimum
+    );
+    let (e, contacts) = brute_energy(f.periodic_box(), f.positions(), f.radii());
+    assert_eq!(contacts.len(), p.contacts);
+    assert!(p.minimum.jammed && p.minimum.stop == SoftDiskStop::ForceBalanced);
+    assert!(
+        e > 1e-6 && (e / p.minimum.energy_per_particle - 1.0).abs() < 1e-9,
+        "V/N {e}"
+    );
+    // Z ≈ 4.4 for disks this far above jamming (O'Hern et al. 2003, fig. 8); rattlers few.
+    let z = 2.0 * p.contacts as Real / (300 - p.rattlers) as Real;
+    assert!(
+        z > 4.0 && z < 5.0 && p.rattlers < 30,
+        "Z = {z}, {} rattlers",
+        p.rattlers
+    );
+    assert!(
+        p.max_overlap > 0.0 && p.max_overlap < 0.1,
+        "{}",
+        p.max_overlap
+    );
+
+    let again = soft_disk_packing_in(300, 0.2, 0.14, 1.0, 5).unwrap();
+    assert_eq!(again.foam.positions(), f.positions());
+    let other = soft_disk_packing_in(300, 0.2, 0.14, 1.0, 6).unwrap();
+    assert_ne!(other.foam.positions(), f.positions());
+
+    let wide = soft_disk_packing_in(300, 0.2, 0.14, 2.0, 5).unwrap();
+    let bx = wide.foam.periodic_box();
+    assert!((bx.lx() / bx.ly() - 2.0).abs() < 1e-12);
+    assert!((wide.foam.liquid_fraction() - 0.14).abs() < 1e-12);
+
+    // Above jamming the disks all but separate: FIRE stops at the force tolerance, where a
+    // pair overlaps by at most ~σ² · 1e-5 ≈ 4e-5 of σ per unbalanced contact.
+    let loose = soft_disk_packing_in(100, 0.2, 0.25, 1.0, 5).unwrap();
+    let lf = &loose.foam;
+    let (e, _) = brute_energy(lf.periodic_box(), lf.positions(), lf.radii());
+    assert!(e < 1e-9 && loose.max_overlap < 1e-4, "V/N {e}, {loose:?}");
+    assert!(matches!(
+        soft_disk_packing_in(100, 0.2, 1.2, 1.0, 5),
+        Err(GenerateError::Foam(FoamError::BadLiquidFraction(_)))
+    ));
+}
+
+/// The point of the packing: the default solver relaxes it at the same φ to a Morse–Witten
+/// equilibrium that passes conditions (A)–(D), re-checked independently; and drier foams are
+/// made from the packing at 0.14 in steps of 0.01. Straight from a packing at 0.12 this seed
+/// exceeds the validity limit of eq. (10) (a soft-disk overlap Morse–Witten cannot hold;
+/// 1 of 3 seeds at N = 200), which is why the help says to step down from 0.14.
+#[test]
+fn soft_disk_packing_relaxes_to_a_checked_equilibrium_at_its_phi() {
+    let params = SolverParams::default();
+    let relaxed = |foam: &mut Foam, what: &str| {
+        let report = relax(foam, &params);
+        assert!(report.converged, "{what}: {:?}", report.stop);
+        let c = check(foam);
+        let tol = Tolerances::default();
+        assert!(c.passes(&tol), "{what}: {:?}", c.failure(&tol));
+        let contacts = foam.contacts.force.iter().filter(|f| **f > 0.0).count();
+        let z = 2.0 * contacts as Real / foam.len() as Real;
+        assert!(z > 4.0, "{what}: Z = {z}");
+    };
+    for phi in [0.14, 0.13] {
+        let mut foam = soft_disk_packing_in(200, 0.2, phi, 1.0, 1).unwrap().foam;
+        relaxed(&mut foam, &format!("φ = {phi}"));
+    }
+    let mut foam = soft_disk_packing_in(200, 0.2, 0.12, 1.0, 2).unwrap().foam;
+    let report = relax(&mut foam, &params);
+    assert!(
+        matches!(report.stop, StopReason::ValidityExceeded { .. }),
+        "{:?}",
+        report.stop
+    );
+    let mut foam = soft_disk_packing_in(200, 0.2, 0.14, 1.0, 2).unwrap().foam;
+    relaxed(&mut foam, "seed 2 at 0.14");
+    for phi in [0.13, 0.12] {
+        foam.set_liquid_fraction(phi).unwrap();
+        relaxed(&mut foam, &format!("seed 2 stepped to {phi}"));
+    }
+}
+
+#[test]
+fn cli_generate_packed_writes_the_library_packing_and_needs_phi() {
+    let dir = Scratch::new("packed");
+    let xyz = dir.0.join("packed.xyz");
+    let args = [
+        "generate",
+        "--n",
+        "120",
+        "--polydispersity",
+        "0.2",
+        "--phi",
+        "0.13",
+        "--packed",
+        "--seed",
+        "4",
+        "-o",
+        xyz.to_str().unwrap(),
+    ];
+    let o = run(&args);
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{log}");
+    assert!(
+        log.contains("soft disks minimised") && log.contains("relax it"),
+        "{log}"
+    );
+    let lib = soft_disk_packing_in(120, 0.2, 0.13, 1.0, 4).unwrap();
+    let text = std::fs::read_to_string(&xyz).unwrap();
+    let comment = text.lines().nth(1).unwrap();
+    assert!(comment.contains("generator=soft_disk_packing"), "{comment}");
+    let key = format!("soft_disk_contacts={}", lib.contacts);
+    assert!(comment.contains(&key), "{comment}");
+    let read = mwfoam::io::read_xyz(&xyz).unwrap().foam;
+    assert_eq!(read.radii(), lib.foam.radii());
+    for (a, b) in read.positions().iter().zip(lib.foam.positions()) {
+        assert!((*a - *b).length() < 1e-12);
+    }
+    // --packed needs --phi and excludes --jammed (clap usage errors: code 2).
+    let no_phi: Vec<&str> = args
+        .iter()
+        .copied()
+        .filter(|a| *a != "--phi" && *a != "0.13")
+        .collect();
+    let o = run(&no_phi);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let mut both = no_phi.clone();
+    both.push("--jammed");
+    assert_eq!(run(&both).status.code(), Some(2));
+    // Without --packed, φ = 0.13 is out of the unjammed generator's reach: the error says
+    // so and names --packed.
+    let unjammed: Vec<&str> = args.iter().copied().filter(|a| *a != "--packed").collect();
+    let o = run(&unjammed);
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{log}");
+    assert!(
+        log.contains("too low for an unjammed start") && log.contains("--packed"),
+        "{log}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(&xyz).unwrap(),
+        text,
+        "a failed run kept the file"
+    );
 }

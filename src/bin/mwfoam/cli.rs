@@ -169,7 +169,7 @@ pub struct StopArgs {
 
 #[derive(Debug, Args)]
 #[command(
-    about = "Generate a random overlap-free polydisperse foam, or one at the jamming point (extended XYZ)",
+    about = "Generate a random overlap-free polydisperse foam, a packing at the jamming point, or a jammed start at any φ (extended XYZ)",
     long_about = format!("\
 Generate a random, unjammed, overlap-free configuration of N bubbles at liquid fraction φ
 (or, with --jammed, a packing at the jamming point) and write it as extended XYZ (OVITO opens
@@ -182,6 +182,18 @@ affinely to the target φ in ten steps, each followed by a soft-disk relaxation 
 every pair is at least 1e-3 R0 apart. Works for φ comfortably above jamming (φ ≳ 0.17);
 deterministic for a seed. Reports N, the box, the CV and the paper's polydispersity formula
 on stderr.
+
+--packed (with --phi): a jammed start, below the reach of the unjammed one. The same radii
+and box; the centres are uniformly random at φ and the soft-disk energy
+V = Σ ½ (1 − d/(R_i + R_j))² is minimised by FIRE until the largest net force is below 1e-5.
+The disks overlap, so this is not yet a foam in equilibrium: `mwfoam relax start.xyz --phi φ`
+makes one, far faster than a sweep down from 0.17 through the jamming point (a 10⁴-bubble
+foam at 0.14: 4.4 s of soft disks and 51 s of relaxation, BENCHMARKS.md \"Jammed starts\").
+Use it down to φ = 0.13; for drier foams relax the packing at 0.14 and sweep down from there
+(from a packing at 0.12 a soft-disk overlap can exceed the Morse–Witten validity limit).
+Reports the soft-disk steps, contacts, rattlers and largest overlap on stderr and in the XYZ
+comment (soft_disk_fire_steps, soft_disk_max_force, soft_disk_contacts, soft_disk_rattlers,
+soft_disk_max_overlap).
 
 --jammed (no --phi): the protocol of O'Hern, Silbert, Liu & Nagel, PRE 68, 011306 (2003).
 Soft disks with pair energy V = ½ (1 − d/(R_i + R_j))² start at random positions at packing
@@ -200,7 +212,8 @@ For CV 0.2 the mean φ_J is 0.835 (N = 64) and 0.841 (N = 256), in 0.2 s and 2 s
 Examples:
   mwfoam generate --n 100 --polydispersity 0.2 --phi 0.18 --seed 1 -o start.xyz
   mwfoam generate --n 100 --polydispersity 0.2 --phi 0.18 --aspect 2 --seed 1 -o wide.xyz
-  mwfoam generate --n 256 --polydispersity 0.2 --jammed --seed 1 -o jammed.xyz")
+  mwfoam generate --n 256 --polydispersity 0.2 --jammed --seed 1 -o jammed.xyz
+  mwfoam generate --n 10000 --polydispersity 0.2 --phi 0.14 --packed --seed 1 -o packed.xyz")
 )]
 pub struct GenerateArgs {
     /// Number of bubbles N (≥ 2).
@@ -209,8 +222,8 @@ pub struct GenerateArgs {
     /// Target polydispersity P = std(R)/⟨R⟩ (coefficient of variation), in [0, 1).
     #[arg(long, value_name = "P", value_parser = polydispersity)]
     pub polydispersity: f64,
-    /// Target liquid fraction φ = 1 − Σπr²/(Lx Ly), in (0, 1); ≳ 0.17 for an unjammed start.
-    /// Not with --jammed (the jamming point sets φ).
+    /// Target liquid fraction φ = 1 − Σπr²/(Lx Ly), in (0, 1); ≳ 0.17 for an unjammed start,
+    /// any with --packed. Not with --jammed (the jamming point sets φ).
     #[arg(long, value_name = "PHI", value_parser = liquid_fraction, required_unless_present = "jammed", conflicts_with = "jammed")]
     pub phi: Option<f64>,
     /// Random seed (the configuration is a deterministic function of it).
@@ -223,6 +236,10 @@ pub struct GenerateArgs {
     /// compressing and decompressing soft disks, so --phi is not given.
     #[arg(long)]
     pub jammed: bool,
+    /// Produce a soft-disk packing at --phi instead of an overlap-free foam: the start for a
+    /// jammed foam at any φ (relax it at the same φ), without sweeping down from 0.17.
+    #[arg(long, requires = "phi", conflicts_with = "jammed")]
+    pub packed: bool,
     /// Output file: extended XYZ (`.xyz`), or an mwfoam JSON state (`.json`).
     #[arg(short = 'o', long = "output", value_name = "OUT.xyz")]
     pub output: PathBuf,

@@ -1,10 +1,12 @@
-//! `mwfoam generate`: a random unjammed configuration, or a packing at the jamming point,
-//! written as extended XYZ or a state.
+//! `mwfoam generate`: a random unjammed configuration, a packing at the jamming point, or a
+//! soft-disk packing at a given φ, written as extended XYZ or a state.
 
 use crate::cli::GenerateArgs;
 use crate::util::{command_line, CliError};
 use mwfoam::foam::Foam;
-use mwfoam::generate::{jammed_packing, random_unjammed_in, JammingProtocol};
+use mwfoam::generate::{
+    jammed_packing, random_unjammed_in, soft_disk_packing_in, GenerateError, JammingProtocol,
+};
 use mwfoam::io::{self, fmt_real, StateRecord};
 use mwfoam::solver::SolverParams;
 use std::path::Path;
@@ -21,10 +23,18 @@ pub fn run(a: &GenerateArgs) -> Result<(), CliError> {
         return run_jammed(a);
     }
     let phi = a.phi.expect("clap requires --phi without --jammed");
+    if a.packed {
+        return run_packed(a, phi);
+    }
     let foam = random_unjammed_in(a.n, a.polydispersity, phi, a.aspect, a.seed).map_err(|e| {
+        let hint = if matches!(e, GenerateError::Jammed(_)) {
+            "; --packed makes a jammed start at this φ"
+        } else {
+            ""
+        };
         CliError::Input(format!(
             "cannot generate {} bubbles at φ = {phi} with polydispersity {}, aspect {} (seed \
-             {}): {e}",
+             {}): {e}{hint}",
             a.n, a.polydispersity, a.aspect, a.seed
         ))
     })?;
@@ -100,6 +110,58 @@ fn run_jammed(a: &GenerateArgs) -> Result<(), CliError> {
         b.polydispersity_paper(),
         s.steps,
         s.fire_steps,
+        start.elapsed().as_secs_f64(),
+        a.seed,
+        a.output.display()
+    );
+    Ok(())
+}
+
+/// `--packed`: soft disks minimised at φ, the start of a jammed foam.
+fn run_packed(a: &GenerateArgs, phi: f64) -> Result<(), CliError> {
+    let start = Instant::now();
+    let p = soft_disk_packing_in(a.n, a.polydispersity, phi, a.aspect, a.seed).map_err(|e| {
+        CliError::Input(format!(
+            "cannot generate a soft-disk packing of {} bubbles at φ = {phi} with \
+             polydispersity {}, aspect {} (seed {}): {e}",
+            a.n, a.polydispersity, a.aspect, a.seed
+        ))
+    })?;
+    let m = &p.minimum;
+    let extra = vec![
+        ("generator", "soft_disk_packing".to_string()),
+        ("soft_disk_fire_steps", m.fire_steps.to_string()),
+        ("soft_disk_max_force", fmt_real(m.max_force)),
+        ("soft_disk_contacts", p.contacts.to_string()),
+        ("soft_disk_rattlers", p.rattlers.to_string()),
+        ("soft_disk_max_overlap", fmt_real(p.max_overlap)),
+    ];
+    write_configuration_as(
+        &a.output,
+        &p.foam,
+        a.seed,
+        a.polydispersity,
+        command_line(),
+        extra,
+    )?;
+    let bx = p.foam.periodic_box();
+    let b = p.foam.bubbles();
+    eprintln!(
+        "generate --packed: N = {}, box {:.4} × {:.4} R0, φ = {:.4}, soft disks minimised in {} \
+         FIRE steps to a largest net force {:.2e} ({} contacts, {} rattlers, largest overlap \
+         {:.2e} of R_i + R_j), polydispersity CV = {:.4} (paper's formula {:.4}), {:.1} s, \
+         seed {} → {}; relax it at φ = {phi} to make the foam",
+        p.foam.len(),
+        bx.lx(),
+        bx.ly(),
+        p.foam.liquid_fraction(),
+        m.fire_steps,
+        m.max_force,
+        p.contacts,
+        p.rattlers,
+        p.max_overlap,
+        b.polydispersity_cv(),
+        b.polydispersity_paper(),
         start.elapsed().as_secs_f64(),
         a.seed,
         a.output.display()
