@@ -85,7 +85,8 @@ struct Workload {
     foam: Foam,
 }
 
-fn workloads(kind: &'static str) -> Vec<Workload> {
+/// The workloads of `kind` for the sizes `wanted` accepts (built only for those).
+fn workloads(kind: &'static str, wanted: &dyn Fn(usize) -> bool) -> Vec<Workload> {
     let sizes: Vec<usize> = match kind {
         "disordered" => common::sizes(&DISORDERED_SIZES)
             .into_iter()
@@ -95,6 +96,7 @@ fn workloads(kind: &'static str) -> Vec<Workload> {
     };
     sizes
         .into_iter()
+        .filter(|&n| wanted(n))
         .map(|n| {
             let relaxed: Arc<common::Prepared> = match kind {
                 "disordered" => common::jammed(n, common::PHI_JAMMED),
@@ -163,14 +165,23 @@ fn force_settings() -> [(&'static str, ForceSolveSettings); 2] {
 
 fn force_solve(c: &mut Criterion<Clock>) {
     let mut group = c.benchmark_group("force_solve");
+    let id = |kind: &str, accuracy: &str, n: usize| format!("force_solve/{kind}-{accuracy}/{n}");
     for kind in ["disordered", "hexagonal"] {
-        for w in workloads(kind) {
+        let wanted = |n: usize| {
+            force_settings()
+                .iter()
+                .any(|(accuracy, _)| common::selected(&id(kind, accuracy, n)))
+        };
+        for w in workloads(kind, &wanted) {
             let n = w.foam.len();
             let cand = candidates(&w.foam);
             let radii = w.foam.radii().to_vec();
             let mut solver = ForceSolver::new();
             for (accuracy, settings) in force_settings() {
                 let name = format!("{}-{accuracy}", w.name);
+                if !common::selected(&id(kind, accuracy, n)) {
+                    continue;
+                }
                 if accuracy == "tight" && n > tight_max_n() {
                     eprintln!(
                         "[force_solve] {name} N = {n}: skipped (N above {}, see the docs of \
@@ -221,7 +232,8 @@ fn marginal(c: &mut Criterion<Clock>, group_name: &str, scheme: Scheme) {
     let mut group = c.benchmark_group(group_name);
     let clock = Clock::from_env();
     for kind in ["disordered", "hexagonal"] {
-        for w in workloads(kind) {
+        let wanted = |n: usize| common::selected(&format!("{group_name}/{kind}/{n}"));
+        for w in workloads(kind, &wanted) {
             let n = w.foam.len();
             if scheme == Scheme::Fire && n > tight_max_n() {
                 eprintln!(

@@ -98,16 +98,39 @@ fn scheme_label(report: &SolveReport) -> String {
     }
 }
 
-/// Time relaxing `foam` with `p` under criterion, or by one run if that is long.
+/// Where a benchmark sits: its group and function names, and its parameter.
+struct Id<'a> {
+    group: &'a str,
+    function: &'a str,
+    parameter: String,
+}
+
+impl Id<'_> {
+    /// Whether criterion's filter selects it (`common::selected`).
+    fn selected(&self) -> bool {
+        common::selected(&format!(
+            "{}/{}/{}",
+            self.group, self.function, self.parameter
+        ))
+    }
+}
+
+/// Time relaxing `foam` with `p` under criterion, or by one run if that is long; `None`
+/// (nothing run) when the filter does not select `id`.
+#[allow(clippy::too_many_arguments)]
 fn bench_relax(
     group: &mut criterion::BenchmarkGroup<'_, Clock>,
     clock: &Clock,
-    id: BenchmarkId,
+    id: Id,
     label: &str,
     foam: &Foam,
     p: &SolverParams,
     single_run_above: Duration,
-) -> (SolveReport, Foam, Duration) {
+) -> Option<(SolveReport, Foam, Duration)> {
+    if !id.selected() {
+        return None;
+    }
+    let id = BenchmarkId::new(id.function, id.parameter);
     let mut probe = foam.clone();
     let (report, t) = clock.time(|| relax(&mut probe, p));
     let n = foam.len();
@@ -121,7 +144,7 @@ fn bench_relax(
             t.as_nanos() as f64 / n as f64 / report.iterations.max(1) as f64,
             scheme_label(&report)
         );
-        return (report, probe, t);
+        return Some((report, probe, t));
     }
     eprintln!(
         "[relax] {label} N = {n}: {}; one run {:.3} s",
@@ -137,18 +160,23 @@ fn bench_relax(
             BatchSize::LargeInput,
         )
     });
-    (report, probe, t)
+    Some((report, probe, t))
 }
 
-/// [`bench_relax`] with the id `label/N` and the default single-run threshold.
+/// [`bench_relax`] with the id `group/label/N` and the default single-run threshold.
 fn bench_relax_at_n(
     group: &mut criterion::BenchmarkGroup<'_, Clock>,
     clock: &Clock,
+    group_name: &str,
     label: &str,
     foam: &Foam,
     p: &SolverParams,
-) -> (SolveReport, Foam, Duration) {
-    let id = BenchmarkId::new(label, foam.len());
+) -> Option<(SolveReport, Foam, Duration)> {
+    let id = Id {
+        group: group_name,
+        function: label,
+        parameter: foam.len().to_string(),
+    };
     bench_relax(group, clock, id, label, foam, p, single_run_above())
 }
 
@@ -167,15 +195,30 @@ fn relax_vs_n(c: &mut Criterion<Clock>) {
     let sizes = disordered_sizes(&SIZES);
     // Quick mode: φ = 0.14 only.
     let phis: &[Real] = if common::quick() { &PHIS[..1] } else { &PHIS };
+    const SCHEMES: [Scheme; 3] = [Scheme::Newton, Scheme::Fire, Scheme::Paper];
     for &phi in phis {
         for &n in &sizes {
+            let label = |scheme: Scheme| format!("{scheme}-phi{phi}");
+            if !SCHEMES
+                .iter()
+                .any(|&s| common::selected(&format!("relax/{}/{n}", label(s))))
+            {
+                continue;
+            }
             let foam = start(n, phi);
             let mut iterations = Vec::new();
-            for scheme in [Scheme::Newton, Scheme::Fire, Scheme::Paper] {
-                let label = format!("{scheme}-phi{phi}");
+            for scheme in SCHEMES {
                 let p = params(scheme, SolverParams::default().tolerances.net_force);
-                let (r, _, _) = bench_relax_at_n(&mut group, &clock, &label, &foam, &p);
-                iterations.push((scheme, r.iterations, r.converged));
+                let label = label(scheme);
+                if let Some((r, _, _)) =
+                    bench_relax_at_n(&mut group, &clock, "relax", &label, &foam, &p)
+                {
+                    iterations.push((scheme, r.iterations, r.converged));
+                }
+            }
+            // The ratio line needs all three schemes.
+            if iterations.len() < SCHEMES.len() {
+                continue;
             }
             let paper = iterations[2].1;
             let line: Vec<String> = iterations
@@ -202,12 +245,15 @@ fn relax_vs_n(c: &mut Criterion<Clock>) {
 }
 
 fn sweep(c: &mut Criterion<Clock>) {
-    let mut group = c.benchmark_group("sweep");
     let n = 100;
+    let scheme = SolverParams::default().scheme;
+    if !common::selected(&format!("sweep/{scheme}/{n}")) {
+        return;
+    }
+    let mut group = c.benchmark_group("sweep");
     let first = common::jammed(n, 0.19).foam.clone();
     let phis: Vec<Real> = (0..=60).map(|k| (180 - k) as Real / 1000.0).collect();
     let p = SolverParams::default();
-    let scheme = p.scheme;
     let run = |foam: &mut Foam| {
         let (mut iterations, mut converged) = (0, 0);
         for &phi in &phis {
@@ -301,6 +347,21 @@ fn tolerance_ladder(c: &mut Criterion<Clock>) {
         &LADDER
     };
     for n in sizes {
+        let function = |scheme: Scheme| format!("{scheme}-N{n}");
+        let wanted = |scheme: Scheme, tol: Real| {
+            Id {
+                group: "tolerance",
+                function: &function(scheme),
+                parameter: format!("{tol:.0e}"),
+            }
+            .selected()
+        };
+        if !schemes
+            .iter()
+            .any(|&s| ladder.iter().any(|&tol| wanted(s, tol)))
+        {
+            continue;
+        }
         let foam = start(n, phi);
         let mut reference = foam.clone();
         let r = relax(&mut reference, &params(Scheme::Fire, REFERENCE_TOLERANCE));
@@ -313,10 +374,14 @@ fn tolerance_ladder(c: &mut Criterion<Clock>) {
         for &scheme in schemes {
             for &tol in ladder {
                 let p = params(scheme, tol);
-                let label = format!("{scheme}-N{n}");
-                let id = BenchmarkId::new(label.clone(), format!("{tol:.0e}"));
-                let label = format!("tolerance {label} {tol:.0e}");
-                let (r, out, t) = bench_relax(
+                let name = function(scheme);
+                let id = Id {
+                    group: "tolerance",
+                    function: &name,
+                    parameter: format!("{tol:.0e}"),
+                };
+                let label = format!("tolerance {name} {tol:.0e}");
+                let Some((r, out, t)) = bench_relax(
                     &mut group,
                     &clock,
                     id,
@@ -324,7 +389,9 @@ fn tolerance_ladder(c: &mut Criterion<Clock>) {
                     &foam,
                     &p,
                     ladder_single_run_above(),
-                );
+                ) else {
+                    continue;
+                };
                 let (de, dx, df, mean_f) = errors(&out, &reference);
                 eprintln!(
                     "[tolerance] {scheme} N = {n} tol {tol:.0e}: {}; one run {:.4} s ({}); \
@@ -344,13 +411,19 @@ fn tolerance_ladder(c: &mut Criterion<Clock>) {
 fn block_reuse(c: &mut Criterion<Clock>) {
     let mut group = c.benchmark_group("skip");
     let clock = Clock::from_env();
+    let label = |reuse: bool| format!("g-blocks-{}", if reuse { "kept" } else { "rebuilt" });
     for n in disordered_sizes(&[100, 1000]) {
+        if ![true, false]
+            .iter()
+            .any(|&reuse| common::selected(&format!("skip/{}/{n}", label(reuse))))
+        {
+            continue;
+        }
         let foam = start(n, 0.14);
         for reuse in [true, false] {
             let mut p = SolverParams::default();
             p.fire.reuse_blocks = reuse;
-            let label = format!("g-blocks-{}", if reuse { "kept" } else { "rebuilt" });
-            bench_relax_at_n(&mut group, &clock, &label, &foam, &p);
+            bench_relax_at_n(&mut group, &clock, "skip", &label(reuse), &foam, &p);
         }
     }
     group.finish();

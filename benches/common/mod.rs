@@ -18,7 +18,9 @@
 //!   them again. Off by default (states are then built once per process). A cached state
 //!   comes from whatever solver built it: delete the directory after changing the solver.
 //!
-//! Every workload is deterministic: fixed seeds, ChaCha8.
+//! Every workload is deterministic: fixed seeds, ChaCha8. The benchmarks build a workload and
+//! run its probe calls only for ids criterion's filter selects ([`selected`]), so
+//! `cargo bench --bench relax -- sweep` does not first relax every other group's foams.
 
 #![allow(dead_code)] // each bench binary uses a different part of this module
 
@@ -177,6 +179,59 @@ pub fn criterion() -> Criterion<Clock> {
         }
     );
     Criterion::default().with_measurement(clock)
+}
+
+/// Criterion's options that take a value (criterion 0.8 `configure_from_args`): the word
+/// after one of them is not the filter.
+const VALUE_OPTIONS: [&str; 15] = [
+    "--color",
+    "--save-baseline",
+    "--baseline",
+    "--baseline-lenient",
+    "--format",
+    "--profile-time",
+    "--load-baseline",
+    "--sample-size",
+    "--warm-up-time",
+    "--measurement-time",
+    "--nresamples",
+    "--noise-threshold",
+    "--confidence-level",
+    "--significance-level",
+    "--plotting-backend",
+];
+
+/// Whether criterion's filter on the command line selects the benchmark `id`
+/// ("group/function/parameter"): its FILTER argument as a regular expression, or the exact
+/// id with `--exact`; everything without a filter, nothing with `--ignored`. Criterion keeps
+/// its own filter private, so this reads the arguments the same way.
+pub fn selected(id: &str) -> bool {
+    static FILTER: OnceLock<Option<Result<regex::Regex, String>>> = OnceLock::new();
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "--ignored") {
+        return false;
+    }
+    let filter = FILTER.get_or_init(|| {
+        let exact = args.iter().any(|a| a == "--exact");
+        let mut words = args.iter();
+        while let Some(a) = words.next() {
+            if VALUE_OPTIONS.contains(&a.as_str()) {
+                words.next();
+            } else if !a.starts_with('-') {
+                return Some(if exact {
+                    Err(a.clone())
+                } else {
+                    Ok(regex::Regex::new(a).expect("criterion refuses a bad filter too"))
+                });
+            }
+        }
+        None
+    });
+    match filter {
+        None => true,
+        Some(Ok(re)) => re.is_match(id),
+        Some(Err(exact)) => exact == id,
+    }
 }
 
 /// Throughput of a benchmark over `n` bubbles.
