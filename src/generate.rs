@@ -163,6 +163,28 @@ fn check_fits(lx: Real, ly: Real, radii: &[Real]) -> Result<(), GenerateError> {
     Ok(())
 }
 
+/// The start both random generators share: `phi` and `aspect` checked, the generator seeded
+/// with `seed` (ChaCha8), the `n` radii drawn first ([`lognormal_radii`]), and the box at
+/// `phi` checked to hold the largest bubble. The returned generator goes on to the centres.
+fn seeded_radii(
+    n: usize,
+    cv: Real,
+    phi: Real,
+    aspect: Real,
+    seed: u64,
+) -> Result<(ChaCha8Rng, Vec<Real>), GenerateError> {
+    if !(phi > 0.0 && phi < 1.0) {
+        return Err(FoamError::BadLiquidFraction(phi).into());
+    }
+    check_aspect(aspect)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let radii = lognormal_radii(n, cv, &mut rng)?;
+    let disk_area: Real = radii.iter().map(|r| PI * r * r).sum();
+    let (lx, ly) = box_sides(disk_area / (1.0 - phi), aspect);
+    check_fits(lx, ly, &radii)?;
+    Ok((rng, radii))
+}
+
 /// A random overlap-free polydisperse foam of `n` bubbles at liquid fraction `phi` in a box
 /// of aspect ratio `aspect` = Lx/Ly (in [`ASPECT_RANGE`]): Lx = √(A·area), Ly = √(area/A)
 /// with area = Σπr²/(1 − φ). The protocol is that of the module docs; with `aspect` = 1 the
@@ -174,16 +196,9 @@ pub fn random_unjammed_in(
     aspect: Real,
     seed: u64,
 ) -> Result<Foam, GenerateError> {
-    if !(phi > 0.0 && phi < 1.0) {
-        return Err(FoamError::BadLiquidFraction(phi).into());
-    }
-    check_aspect(aspect)?;
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let radii = lognormal_radii(n, cv, &mut rng)?;
+    let (mut rng, radii) = seeded_radii(n, cv, phi, aspect, seed)?;
     let disk_area: Real = radii.iter().map(|r| PI * r * r).sum();
     let sides_at = |liquid: Real| box_sides(disk_area / (1.0 - liquid), aspect);
-    let (lx_end, ly_end) = sides_at(phi);
-    check_fits(lx_end, ly_end, &radii)?;
     let phi_start = phi.max(0.5);
     let (lx0, ly0) = sides_at(phi_start);
     let mut pos: Vec<Vec2> = (0..n)
@@ -775,15 +790,9 @@ pub fn soft_disk_packing_in(
     aspect: Real,
     seed: u64,
 ) -> Result<SoftPacking, GenerateError> {
-    if !(phi > 0.0 && phi < 1.0) {
-        return Err(FoamError::BadLiquidFraction(phi).into());
-    }
-    check_aspect(aspect)?;
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let radii = lognormal_radii(n, cv, &mut rng)?;
+    let (mut rng, radii) = seeded_radii(n, cv, phi, aspect, seed)?;
     let disk_area: Real = radii.iter().map(|r| PI * r * r).sum();
     let (lx, ly) = box_sides(disk_area / (1.0 - phi), aspect);
-    check_fits(lx, ly, &radii)?;
     let bx = PeriodicBox::new(lx, ly).map_err(FoamError::from)?;
     let mut pos: Vec<Vec2> = (0..n)
         .map(|_| Vec2::new(rng.random::<Real>() * lx, rng.random::<Real>() * ly))
