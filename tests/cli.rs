@@ -282,6 +282,40 @@ fn a_compression_beyond_the_validity_limit_is_reported_with_the_sweep_that_does_
     assert_eq!(json(&out)["stop"], "validity_exceeded");
 }
 
+/// A `generate --packed` start at 0.12 whose soft-disk overlaps Morse–Witten cannot hold
+/// (seed 2 of 200 bubbles, `tests/generate.rs`): the hint names the route through 0.14.
+#[test]
+fn a_packed_start_beyond_the_validity_limit_is_reported_with_the_route_through_0_14() {
+    let dir = Scratch::new("relax-packed");
+    let start = dir.path("packed.xyz");
+    ok(&[
+        "generate",
+        "--n",
+        "200",
+        "--polydispersity",
+        "0.2",
+        "--phi",
+        "0.12",
+        "--packed",
+        "--seed",
+        "2",
+        "-o",
+        s(&start),
+    ]);
+    let out = dir.path("relaxed.json");
+    let log = ok(&["relax", s(&start), "--phi", "0.12", "-o", s(&out)]);
+    assert!(
+        log.contains("NOT converged (Morse-Witten validity exceeded"),
+        "{log}"
+    );
+    assert!(
+        log.contains("--phi 0.14 --packed") && log.contains("--from 0.13 --to 0.12 --step 0.01"),
+        "{log}"
+    );
+    assert!(!log.contains("Compress in steps instead"), "{log}");
+    assert_eq!(json(&out)["stop"], "validity_exceeded");
+}
+
 #[test]
 fn plain_text_input_with_box_relaxes() {
     let dir = Scratch::new("text");

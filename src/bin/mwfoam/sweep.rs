@@ -540,17 +540,29 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
         a.phi,
         a.output.display()
     );
-    if matches!(r.stop, StopReason::ValidityExceeded { .. }) && phi_start - a.phi > SWEEP_HINT_DPHI
-    {
-        eprintln!(
-            "relax: the start is at φ = {phi_start:.4}; compressed to {} in one affine step, \
-             overlaps beyond what eq. (10) allows remain. Compress in steps instead: `mwfoam \
-             sweep {} --from {:.2} --to {} --step 0.01 -o DIR`",
-            a.phi,
-            a.input.input.display(),
-            phi_start - 0.01,
-            a.phi
-        );
+    if matches!(r.stop, StopReason::ValidityExceeded { .. }) {
+        if phi_start - a.phi > SWEEP_HINT_DPHI {
+            eprintln!(
+                "relax: the start is at φ = {phi_start:.4}; compressed to {} in one affine step, \
+                 overlaps beyond what eq. (10) allows remain. Compress in steps instead: \
+                 `mwfoam sweep {} --from {:.2} --to {} --step 0.01 -o DIR`",
+                a.phi,
+                a.input.input.display(),
+                phi_start - 0.01,
+                a.phi
+            );
+        } else if a.phi < PACKED_HINT_PHI {
+            eprintln!(
+                "relax: the start's own overlaps at φ = {} are beyond what eq. (10) allows (as \
+                 for some `generate --packed` starts below φ = 0.13). Make the foam at \
+                 {PACKED_HINT_PHI} and step down: `mwfoam generate … --phi {PACKED_HINT_PHI} \
+                 --packed -o start.xyz`, `mwfoam relax start.xyz --phi {PACKED_HINT_PHI} -o \
+                 s.json`, `mwfoam sweep s.json --from {:.2} --to {} --step 0.01 -o DIR`",
+                a.phi,
+                PACKED_HINT_PHI - 0.01,
+                a.phi
+            );
+        }
     }
     Ok(())
 }
@@ -558,6 +570,11 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
 /// A relaxation that fails the validity limit after a compression by more than this gets a
 /// hint to compress in steps (a sweep).
 const SWEEP_HINT_DPHI: f64 = 0.015;
+
+/// A relaxation below this φ that fails the validity limit without such a compression gets a
+/// hint to make the foam here and sweep down: `generate --packed` starts relax at 0.14 and
+/// 0.13 but can exceed the limit at 0.12 (`tests/generate.rs`).
+const PACKED_HINT_PHI: f64 = 0.14;
 
 pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
     let stop = Stop::install(a.stop.max_walltime)?;
