@@ -63,6 +63,21 @@ impl ContactStore {
         Self::default()
     }
 
+    /// An empty store with room for `m` contacts, so that `m` pushes do not reallocate.
+    pub fn with_capacity(m: usize) -> Self {
+        Self {
+            i: Vec::with_capacity(m),
+            j: Vec::with_capacity(m),
+            shift: Vec::with_capacity(m),
+            normal: Vec::with_capacity(m),
+            distance: Vec::with_capacity(m),
+            force: Vec::with_capacity(m),
+            x_ij: Vec::with_capacity(m),
+            x_ji: Vec::with_capacity(m),
+            ..Self::default()
+        }
+    }
+
     pub fn len(&self) -> usize {
         self.i.len()
     }

@@ -89,7 +89,9 @@ impl ForceState {
         for _attempt in 0..8 {
             let margin = 2.0 * bulge.iter().copied().fold(0.0, Real::max) + CANDIDATE_SKIN;
             self.list.update(&self.bx, pos, &self.radii, margin);
-            let mut cand = ContactStore::new();
+            // Room for the last step's candidates and a few more: no reallocation while
+            // pushing (at 10⁵ bubbles the growth copies were ~2 % of a step).
+            let mut cand = ContactStore::with_capacity(previous.len() + previous.len() / 16 + 16);
             self.matched.clear();
             let mut k = 0;
             for p in self.list.pairs() {
