@@ -70,12 +70,17 @@ fn tight_max_n() -> usize {
         .map_or(100_000, |v| v as usize)
 }
 
-/// Steps K of the long call in the marginal timing.
+/// Steps K of the long call in the marginal timing. From 10⁶ bubbles on the fixed cost of a
+/// call (≈ 4 s of set-up at 10⁶) varies by more than 4 iterations cost, so with K = 5 some
+/// samples came out ≤ 0 and criterion refused the run; K = 21 makes the marginal part
+/// larger than that variation.
 fn steps_for(n: usize) -> usize {
     if n <= 10_000 {
         11
-    } else {
+    } else if n < 1_000_000 {
         5
+    } else {
+        21
     }
 }
 
