@@ -32,6 +32,7 @@ use crate::bubbles::Bubbles;
 use crate::foam::{Foam, FoamError};
 use crate::grid::{CandidatePair, CellGrid, NeighbourList};
 use crate::math::{Real, Vec2};
+use crate::solver::{stop_asked, Control, Progress};
 use crate::space::PeriodicBox;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -73,6 +74,10 @@ pub enum GenerateError {
         packing: Real,
         step: Real,
     },
+    #[error(
+        "the soft-disk minimisation was stopped by its observer after {fire_steps} FIRE steps"
+    )]
+    Interrupted { fire_steps: usize },
 }
 
 /// The box aspect ratios Lx/Ly the generators accept.
@@ -499,15 +504,21 @@ pub fn soft_disk_minimise(
 ) -> Result<SoftDiskMinimum, GenerateError> {
     protocol.check()?;
     let mut list = NeighbourList::new(SOFT_DISK_SKIN);
-    minimise_with(bx, pos, radii, protocol, &mut list)
+    minimise_with(bx, pos, radii, protocol, &mut list, &mut |_| {
+        Control::Continue
+    })
 }
 
+/// [`soft_disk_minimise`] with a neighbour list to reuse and an observer, shown the FIRE
+/// steps and the largest net force before every step; [`Control::Stop`] ends the
+/// minimisation with [`GenerateError::Interrupted`].
 fn minimise_with(
     bx: &PeriodicBox,
     pos: &mut [Vec2],
     radii: &[Real],
     protocol: &JammingProtocol,
     list: &mut NeighbourList,
+    observe: &mut dyn FnMut(&Progress) -> Control,
 ) -> Result<SoftDiskMinimum, GenerateError> {
     const N_DELAY: usize = 20;
     const F_INC: Real = 1.1;
@@ -552,6 +563,9 @@ fn minimise_with(
                 stop,
                 fire_steps: step,
             });
+        }
+        if stop_asked(observe, step, max_f2.sqrt()) {
+            return Err(GenerateError::Interrupted { fire_steps: step });
         }
         if step >= protocol.max_fire_steps {
             return Err(GenerateError::JammingStalled {
@@ -687,7 +701,8 @@ pub fn jammed_packing(
         .collect();
     let mut list = NeighbourList::new(SOFT_DISK_SKIN);
     let mut bx = PeriodicBox::new(lx, ly).map_err(FoamError::from)?;
-    let first = minimise_with(&bx, &mut pos, &radii, protocol, &mut list)?;
+    let mut go_on = |_: &Progress| Control::Continue;
+    let first = minimise_with(&bx, &mut pos, &radii, protocol, &mut list, &mut go_on)?;
     let mut fire_steps = first.fire_steps;
     let mut jammed = first.jammed;
     let mut energy = first.energy_per_particle;
@@ -718,7 +733,7 @@ pub fn jammed_packing(
         }
         (lx, ly) = (new_lx, new_ly);
         bx = PeriodicBox::new(lx, ly).map_err(FoamError::from)?;
-        let m = minimise_with(&bx, &mut pos, &radii, protocol, &mut list)?;
+        let m = minimise_with(&bx, &mut pos, &radii, protocol, &mut list, &mut go_on)?;
         fire_steps += m.fire_steps;
         if m.jammed != jammed {
             dphi *= 0.5;
@@ -790,6 +805,22 @@ pub fn soft_disk_packing_in(
     aspect: Real,
     seed: u64,
 ) -> Result<SoftPacking, GenerateError> {
+    soft_disk_packing_observed(n, cv, phi, aspect, seed, &mut |_| Control::Continue)
+}
+
+/// [`soft_disk_packing_in`] with an observer: before every FIRE step of the minimisation it
+/// is shown the steps so far and the largest net force (soft-disk units, against
+/// [`PACKING_FORCE_TOLERANCE`]); [`Control::Stop`] ends the minimisation with
+/// [`GenerateError::Interrupted`]. For progress reports and clean stops of large packings
+/// (10⁵ disks: 44 645 steps, ~6 min).
+pub fn soft_disk_packing_observed(
+    n: usize,
+    cv: Real,
+    phi: Real,
+    aspect: Real,
+    seed: u64,
+    observe: &mut dyn FnMut(&Progress) -> Control,
+) -> Result<SoftPacking, GenerateError> {
     let (mut rng, radii) = seeded_radii(n, cv, phi, aspect, seed)?;
     let disk_area: Real = radii.iter().map(|r| PI * r * r).sum();
     let (lx, ly) = box_sides(disk_area / (1.0 - phi), aspect);
@@ -801,7 +832,9 @@ pub fn soft_disk_packing_in(
         force_tolerance: PACKING_FORCE_TOLERANCE,
         ..JammingProtocol::default()
     };
-    let minimum = soft_disk_minimise(&bx, &mut pos, &radii, &protocol)?;
+    protocol.check()?;
+    let mut list = NeighbourList::new(SOFT_DISK_SKIN);
+    let minimum = minimise_with(&bx, &mut pos, &radii, &protocol, &mut list, observe)?;
     let pos: Vec<Vec2> = pos.iter().map(|p| bx.wrap(*p)).collect();
     let (contacts, rattlers, _, max_overlap) = contact_census(&bx, &pos, &radii);
     let foam = Foam::new(bx, Bubbles::new(pos, radii).map_err(FoamError::from)?)?;

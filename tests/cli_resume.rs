@@ -596,3 +596,43 @@ fn a_relaxation_stopped_by_sigint_writes_the_state_it_reached_and_continues_from
     assert_eq!(more["iterations"], 3, "{log}");
     assert_eq!(more["stop"], "iteration_cap");
 }
+
+#[test]
+fn a_packed_generation_stopped_by_sigint_writes_nothing() {
+    let s = Scratch::new("packed-sigint");
+    let d = s.path("run");
+    std::fs::create_dir_all(&d).unwrap();
+    // 50 000 soft disks at 0.14: about 45 000 FIRE steps, minutes here, so the signal
+    // arrives mid-minimisation on any machine.
+    let child = Command::new(BIN)
+        .args([
+            "generate",
+            "--n",
+            "50000",
+            "--polydispersity",
+            "0.2",
+            "--phi",
+            "0.14",
+            "--packed",
+            "--seed",
+            "1",
+            "-o",
+            "packed.xyz",
+        ])
+        .current_dir(&d)
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn mwfoam");
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // SAFETY: kill(2) on our own child's pid.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let out = child.wait_with_output().unwrap();
+    let log = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(130), "{log}");
+    assert!(
+        log.contains("mwfoam: stopped by SIGINT: generate --packed stopped after")
+            && log.contains("nothing was written"),
+        "{log}"
+    );
+    assert!(!d.join("packed.xyz").exists());
+}

@@ -193,7 +193,9 @@ Use it down to φ = 0.13; for drier foams relax the packing at 0.14 and sweep do
 (from a packing at 0.12 a soft-disk overlap can exceed the Morse–Witten validity limit).
 Reports the soft-disk steps, contacts, rattlers and largest overlap on stderr and in the XYZ
 comment (soft_disk_fire_steps, soft_disk_max_force, soft_disk_contacts, soft_disk_rattlers,
-soft_disk_max_overlap).
+soft_disk_max_overlap). Large packings take minutes (10⁵ bubbles: 44 645 steps, 6 min): a
+progress line every 15 s, and SIGINT or SIGTERM stops the minimisation and writes nothing
+(exit code 130 or 143).
 
 --jammed (no --phi): the protocol of O'Hern, Silbert, Liu & Nagel, PRE 68, 011306 (2003).
 Soft disks with pair energy V = ½ (1 − d/(R_i + R_j))² start at random positions at packing

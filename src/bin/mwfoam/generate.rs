@@ -2,10 +2,13 @@
 //! soft-disk packing at a given φ, written as extended XYZ or a state.
 
 use crate::cli::GenerateArgs;
+use crate::sweep::Watch;
+use crate::util::Stop;
 use crate::util::{command_line, CliError};
 use mwfoam::foam::Foam;
 use mwfoam::generate::{
-    jammed_packing, random_unjammed_in, soft_disk_packing_in, GenerateError, JammingProtocol,
+    jammed_packing, random_unjammed_in, soft_disk_packing_observed, GenerateError, JammingProtocol,
+    PACKING_FORCE_TOLERANCE,
 };
 use mwfoam::io::{self, fmt_real, StateRecord};
 use mwfoam::solver::SolverParams;
@@ -117,16 +120,35 @@ fn run_jammed(a: &GenerateArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// `--packed`: soft disks minimised at φ, the start of a jammed foam.
+/// `--packed`: soft disks minimised at φ, the start of a jammed foam. A progress line every
+/// 15 s; SIGINT or SIGTERM stops the minimisation and writes nothing.
 fn run_packed(a: &GenerateArgs, phi: f64) -> Result<(), CliError> {
     let start = Instant::now();
-    let p = soft_disk_packing_in(a.n, a.polydispersity, phi, a.aspect, a.seed).map_err(|e| {
-        CliError::Input(format!(
-            "cannot generate a soft-disk packing of {} bubbles at φ = {phi} with \
-             polydispersity {}, aspect {} (seed {}): {e}",
-            a.n, a.polydispersity, a.aspect, a.seed
-        ))
-    })?;
+    let stop = Stop::install(None)?;
+    let mut watch = Watch::soft_disks("generate --packed".into(), &stop, PACKING_FORCE_TOLERANCE);
+    let packing =
+        soft_disk_packing_observed(a.n, a.polydispersity, phi, a.aspect, a.seed, &mut |p| {
+            watch.observe(p)
+        });
+    let p = match packing {
+        Ok(p) => p,
+        Err(GenerateError::Interrupted { fire_steps }) => {
+            return Err(CliError::Stopped {
+                cause: stop.cause().expect("only a stop interrupts"),
+                message: format!(
+                    "generate --packed stopped after {fire_steps} soft-disk FIRE steps; nothing \
+                     was written"
+                ),
+            })
+        }
+        Err(e) => {
+            return Err(CliError::Input(format!(
+                "cannot generate a soft-disk packing of {} bubbles at φ = {phi} with \
+                 polydispersity {}, aspect {} (seed {}): {e}",
+                a.n, a.polydispersity, a.aspect, a.seed
+            )))
+        }
+    };
     let m = &p.minimum;
     let extra = vec![
         ("generator", "soft_disk_packing".to_string()),

@@ -31,9 +31,13 @@ pub struct Watch<'a> {
     start: Instant,
     next_line_s: f64,
     tolerance: f64,
+    /// What the iterations are and the unit of the force, for the progress line.
+    steps: &'static str,
+    unit: &'static str,
 }
 
 impl<'a> Watch<'a> {
+    /// A relaxation by `params`: iterations, net force in γ against its tolerance.
     pub fn new(label: Option<String>, stop: Option<&'a Stop>, params: &SolverParams) -> Self {
         Self {
             label,
@@ -41,10 +45,26 @@ impl<'a> Watch<'a> {
             start: Instant::now(),
             next_line_s: PROGRESS_EVERY_S,
             tolerance: params.tolerances.net_force,
+            steps: "iterations",
+            unit: " γ",
         }
     }
 
-    fn observe(&mut self, p: &Progress) -> Control {
+    /// A soft-disk minimisation (`generate --packed`): FIRE steps, the soft-disk net force
+    /// (units of the pair energy) against `tolerance`.
+    pub fn soft_disks(label: String, stop: &'a Stop, tolerance: f64) -> Self {
+        Self {
+            label: Some(label),
+            stop: Some(stop),
+            start: Instant::now(),
+            next_line_s: PROGRESS_EVERY_S,
+            tolerance,
+            steps: "soft-disk FIRE steps",
+            unit: "",
+        }
+    }
+
+    pub fn observe(&mut self, p: &Progress) -> Control {
         if self.stop.and_then(Stop::cause).is_some() {
             return Control::Stop;
         }
@@ -53,8 +73,8 @@ impl<'a> Watch<'a> {
             if t >= self.next_line_s {
                 self.next_line_s = t + PROGRESS_EVERY_S;
                 eprintln!(
-                    "{label}: {} iterations, max net force {:.3e} γ (tolerance {:.1e}), {t:.0} s",
-                    p.iterations, p.max_net_force, self.tolerance
+                    "{label}: {} {}, max net force {:.3e}{} (tolerance {:.1e}), {t:.0} s",
+                    p.iterations, self.steps, p.max_net_force, self.unit, self.tolerance
                 );
             }
         }
