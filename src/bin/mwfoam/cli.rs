@@ -169,7 +169,7 @@ pub struct StopArgs {
 
 #[derive(Debug, Args)]
 #[command(
-    about = "Generate a random overlap-free polydisperse foam, a packing at the jamming point, or a jammed start at any φ (extended XYZ)",
+    about = "Generate a random overlap-free polydisperse foam, a packing at the jamming point, or a jammed start at a given φ (extended XYZ)",
     long_about = format!("\
 Generate a random, unjammed, overlap-free configuration of N bubbles at liquid fraction φ
 (or, with --jammed, a packing at the jamming point) and write it as extended XYZ (OVITO opens

@@ -3,8 +3,7 @@
 
 use crate::cli::GenerateArgs;
 use crate::sweep::Watch;
-use crate::util::Stop;
-use crate::util::{command_line, CliError};
+use crate::util::{command_line, CliError, Stop};
 use mwfoam::foam::Foam;
 use mwfoam::generate::{
     jammed_packing, random_unjammed_in, soft_disk_packing_observed, GenerateError, JammingProtocol,

@@ -571,7 +571,7 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
                 phi_start - 0.01,
                 a.phi
             );
-        } else if a.phi < PACKED_HINT_PHI {
+        } else if a.phi <= PACKED_HINT_PHI - 0.01 + 1e-9 {
             eprintln!(
                 "relax: the start's own overlaps at φ = {} are beyond what eq. (10) allows (as \
                  for some `generate --packed` starts below φ = 0.13). Make the foam at \
@@ -591,9 +591,9 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
 /// hint to compress in steps (a sweep).
 const SWEEP_HINT_DPHI: f64 = 0.015;
 
-/// A relaxation below this φ that fails the validity limit without such a compression gets a
-/// hint to make the foam here and sweep down: `generate --packed` starts relax at 0.14 and
-/// 0.13 but can exceed the limit at 0.12 (`tests/generate.rs`).
+/// A relaxation at 0.01 or more below this φ that fails the validity limit without such a
+/// compression gets a hint to make the foam here and sweep down: `generate --packed` starts
+/// relax at 0.14 and 0.13 but can exceed the limit at 0.12 (`tests/generate.rs`).
 const PACKED_HINT_PHI: f64 = 0.14;
 
 pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
