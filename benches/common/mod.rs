@@ -201,12 +201,18 @@ const VALUE_OPTIONS: [&str; 15] = [
     "--plotting-backend",
 ];
 
+/// Criterion's FILTER argument: a regular expression, or with `--exact` the exact id.
+enum Filter {
+    Regex(regex::Regex),
+    Exact(String),
+}
+
 /// Whether criterion's filter on the command line selects the benchmark `id`
 /// ("group/function/parameter"): its FILTER argument as a regular expression, or the exact
 /// id with `--exact`; everything without a filter, nothing with `--ignored`. Criterion keeps
 /// its own filter private, so this reads the arguments the same way.
 pub fn selected(id: &str) -> bool {
-    static FILTER: OnceLock<Option<Result<regex::Regex, String>>> = OnceLock::new();
+    static FILTER: OnceLock<Option<Filter>> = OnceLock::new();
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.iter().any(|a| a == "--ignored") {
         return false;
@@ -219,9 +225,9 @@ pub fn selected(id: &str) -> bool {
                 words.next();
             } else if !a.starts_with('-') {
                 return Some(if exact {
-                    Err(a.clone())
+                    Filter::Exact(a.clone())
                 } else {
-                    Ok(regex::Regex::new(a).expect("criterion refuses a bad filter too"))
+                    Filter::Regex(regex::Regex::new(a).expect("criterion refuses a bad filter too"))
                 });
             }
         }
@@ -229,8 +235,8 @@ pub fn selected(id: &str) -> bool {
     });
     match filter {
         None => true,
-        Some(Ok(re)) => re.is_match(id),
-        Some(Err(exact)) => exact == id,
+        Some(Filter::Regex(re)) => re.is_match(id),
+        Some(Filter::Exact(exact)) => exact == id,
     }
 }
 
