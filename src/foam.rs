@@ -152,15 +152,7 @@ impl Foam {
             self.len(),
             "a renumbering lists every bubble once"
         );
-        let mut new_label = vec![u32::MAX; self.len()];
-        for (k, &old) in order.iter().enumerate() {
-            assert_eq!(
-                new_label[old as usize],
-                u32::MAX,
-                "bubble {old} listed twice"
-            );
-            new_label[old as usize] = k as u32;
-        }
+        let new_label = inverse_permutation(order);
         let pick = |b: &[Real]| order.iter().map(|&o| b[o as usize]).collect::<Vec<_>>();
         let positions = order
             .iter()
@@ -203,4 +195,19 @@ fn check_sizes(bx: &PeriodicBox, bubbles: &Bubbles) -> Result<(), FoamError> {
         }
     }
     Ok(())
+}
+
+/// The inverse of the permutation `order` (new index → old): for every old index its new
+/// one. Panics if `order` lists an index twice (a programming error, not bad input).
+pub(crate) fn inverse_permutation(order: &[u32]) -> Vec<u32> {
+    let mut new_label = vec![u32::MAX; order.len()];
+    for (k, &old) in order.iter().enumerate() {
+        assert_eq!(
+            new_label[old as usize],
+            u32::MAX,
+            "bubble {old} listed twice"
+        );
+        new_label[old as usize] = k as u32;
+    }
+    new_label
 }

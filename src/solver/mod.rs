@@ -357,11 +357,7 @@ fn in_cell_order<T>(foam: &mut Foam, relax: impl FnOnce(&mut Foam) -> T) -> T {
     let order = crate::grid::cell_order(foam.periodic_box(), foam.positions(), side);
     let mut work = foam.renumbered(&order);
     let outcome = relax(&mut work);
-    let mut back = vec![0u32; order.len()];
-    for (k, &old) in order.iter().enumerate() {
-        back[old as usize] = k as u32;
-    }
-    *foam = work.renumbered(&back);
+    *foam = work.renumbered(&crate::foam::inverse_permutation(&order));
     outcome
 }
 
