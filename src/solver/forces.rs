@@ -183,9 +183,10 @@ impl ForceSolver {
         self.blocks.rebuilt
     }
 
-    /// E(F) of the module docs, and the sum of the magnitudes of its terms (the scale of
-    /// its rounding error).
-    fn energy(&self, f: &[Real], af: &[Real], par: bool) -> (Real, Real) {
+    /// E(F) of the module docs, and with `with_scale` the sum of the magnitudes of its terms
+    /// (the scale of its rounding error; 0 without, as on the line search's trials, which
+    /// need E only).
+    fn energy(&self, f: &[Real], af: &[Real], par: bool, with_scale: bool) -> (Real, Real) {
         let (q, b) = (&self.q, &self.b);
         reduce_ranges(
             par,
@@ -197,7 +198,9 @@ impl ForceSolver {
                     let cubic = q[c] * f[c] * f[c] * f[c] / 3.0;
                     let linear = b[c] * f[c];
                     e += quadratic - cubic - linear;
-                    scale += quadratic.abs() + cubic.abs() + linear.abs();
+                    if with_scale {
+                        scale += quadratic.abs() + cubic.abs() + linear.abs();
+                    }
                 }
                 (e, scale)
             },
@@ -300,7 +303,7 @@ impl ForceSolver {
                 |(), ()| (),
             );
             // Projected Armijo line search on E.
-            let (e0, e_scale) = self.energy(&f, &af, par);
+            let (e0, e_scale) = self.energy(&f, &af, par, true);
             // Changes of E below its rounding error (many contacts near the solution) say
             // nothing: the step is then taken whole, and the KKT residual judges it.
             let e_noise = ENERGY_ROUNDING * e_scale;
@@ -324,7 +327,7 @@ impl ForceSolver {
                 );
                 let mut trial_af = std::mem::take(&mut self.trial_af);
                 self.blocks.apply(cs, &self.trial, &mut trial_af);
-                let (e1, _) = self.energy(&self.trial, &trial_af, par);
+                let (e1, _) = self.energy(&self.trial, &trial_af, par, false);
                 self.trial_af = trial_af;
                 if e1 <= e0 + 1e-4 * decrease || (e1 - e0).abs() <= e_noise {
                     accepted = true;
