@@ -474,10 +474,20 @@ impl NeighbourList {
             return false;
         }
         let half_sq = 0.25 * budget * budget;
+        // A centre that moved less than a quarter of the box along both axes has minimum
+        // image shift 0 (|Δ/L| ≤ 1/4 rounds to 0) and displacement Δ itself: the common
+        // case, without the two divisions and roundings of `min_image_shift`.
+        let (quarter_x, quarter_y) = (0.25 * bx.lx(), 0.25 * bx.ly());
         let mut reimaged = false;
         for (i, (&old, &new)) in self.reference.iter().zip(positions).enumerate() {
-            let t = bx.min_image_shift(old, new);
-            if bx.displacement(old, new, t).length_squared() > half_sq {
+            let d = new - old;
+            let (t, moved_sq) = if d.x.abs() <= quarter_x && d.y.abs() <= quarter_y {
+                (IVec2::ZERO, d.length_squared())
+            } else {
+                let t = bx.min_image_shift(old, new);
+                (t, bx.displacement(old, new, t).length_squared())
+            };
+            if moved_sq > half_sq {
                 return false;
             }
             self.images_now[i] = t;
