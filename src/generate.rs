@@ -812,7 +812,7 @@ pub fn soft_disk_packing_in(
 /// is shown the steps so far and the largest net force (soft-disk units, against
 /// [`PACKING_FORCE_TOLERANCE`]); [`Control::Stop`] ends the minimisation with
 /// [`GenerateError::Interrupted`]. For progress reports and clean stops of large packings
-/// (10⁵ disks: 44 645 steps, ~6 min).
+/// (10⁵ disks: 44 645 steps, 4 min).
 pub fn soft_disk_packing_observed(
     n: usize,
     cv: Real,
