@@ -67,6 +67,23 @@ fn signal_after(cwd: &Path, args: &[&str], trigger: &str, signal: i32) -> (i32, 
     (status.code().expect("exited, not killed"), log)
 }
 
+/// Spawn mwfoam in `cwd`, send SIGINT after `ms` milliseconds, and return the exit code and
+/// all of stderr.
+fn sigint_after(cwd: &Path, args: &[&str], ms: u64) -> (i32, String) {
+    let child = Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn mwfoam");
+    std::thread::sleep(std::time::Duration::from_millis(ms));
+    // SAFETY: kill(2) on our own child's pid.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let out = child.wait_with_output().unwrap();
+    let log = String::from_utf8_lossy(&out.stderr).into_owned();
+    (out.status.code().expect("exited, not killed"), log)
+}
+
 // ---------------------------------------------------------------------------------------
 // Sweeps. Every run happens in a directory of its own with the same relative paths
 // (`start.xyz`, `-o out`), so the command lines the states record are the same.
@@ -543,8 +560,9 @@ fn a_relaxation_stopped_by_sigint_writes_the_state_it_reached_and_continues_from
     );
     // Compressed from 0.2 to 0.16 in one relaxation to 1e-10 γ: about 4000 FIRE steps to
     // the default 1e-4 alone (9 s here), so the signal arrives mid-run on any machine.
-    let child = Command::new(BIN)
-        .args([
+    let (code, log) = sigint_after(
+        &d,
+        &[
             "relax",
             "start.xyz",
             "--phi",
@@ -555,17 +573,10 @@ fn a_relaxation_stopped_by_sigint_writes_the_state_it_reached_and_continues_from
             "1",
             "-o",
             "out.json",
-        ])
-        .current_dir(&d)
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn mwfoam");
-    std::thread::sleep(std::time::Duration::from_millis(1500));
-    // SAFETY: kill(2) on our own child's pid.
-    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
-    let out = child.wait_with_output().unwrap();
-    let log = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(out.status.code(), Some(130), "{log}");
+        ],
+        1500,
+    );
+    assert_eq!(code, 130, "{log}");
     assert!(
         log.contains("mwfoam: stopped by SIGINT: relax stopped after")
             && log.contains("continues from it"),
@@ -604,8 +615,9 @@ fn a_packed_generation_stopped_by_sigint_writes_nothing() {
     std::fs::create_dir_all(&d).unwrap();
     // 50 000 soft disks at 0.14: about 45 000 FIRE steps, minutes here, so the signal
     // arrives mid-minimisation on any machine.
-    let child = Command::new(BIN)
-        .args([
+    let (code, log) = sigint_after(
+        &d,
+        &[
             "generate",
             "--n",
             "50000",
@@ -618,17 +630,10 @@ fn a_packed_generation_stopped_by_sigint_writes_nothing() {
             "1",
             "-o",
             "packed.xyz",
-        ])
-        .current_dir(&d)
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn mwfoam");
-    std::thread::sleep(std::time::Duration::from_millis(1500));
-    // SAFETY: kill(2) on our own child's pid.
-    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
-    let out = child.wait_with_output().unwrap();
-    let log = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(out.status.code(), Some(130), "{log}");
+        ],
+        1500,
+    );
+    assert_eq!(code, 130, "{log}");
     assert!(
         log.contains("mwfoam: stopped by SIGINT: generate --packed stopped after")
             && log.contains("nothing was written"),
