@@ -170,12 +170,14 @@ fn force_settings() -> [(&'static str, ForceSolveSettings); 2] {
 
 fn force_solve(c: &mut Criterion<Clock>) {
     let mut group = c.benchmark_group("force_solve");
-    let id = |kind: &str, accuracy: &str, n: usize| format!("force_solve/{kind}-{accuracy}/{n}");
+    let wanted_at = |kind: &str, accuracy: &str, n: usize| {
+        common::selected_at("force_solve", &format!("{kind}-{accuracy}"), n)
+    };
     for kind in ["disordered", "hexagonal"] {
         let wanted = |n: usize| {
             force_settings()
                 .iter()
-                .any(|(accuracy, _)| common::selected(&id(kind, accuracy, n)))
+                .any(|(accuracy, _)| wanted_at(kind, accuracy, n))
         };
         for w in workloads(kind, &wanted) {
             let n = w.foam.len();
@@ -184,7 +186,7 @@ fn force_solve(c: &mut Criterion<Clock>) {
             let mut solver = ForceSolver::new();
             for (accuracy, settings) in force_settings() {
                 let name = format!("{}-{accuracy}", w.name);
-                if !common::selected(&id(kind, accuracy, n)) {
+                if !wanted_at(kind, accuracy, n) {
                     continue;
                 }
                 if accuracy == "tight" && n > tight_max_n() {
@@ -237,7 +239,7 @@ fn marginal(c: &mut Criterion<Clock>, group_name: &str, scheme: Scheme) {
     let mut group = c.benchmark_group(group_name);
     let clock = Clock::from_env();
     for kind in ["disordered", "hexagonal"] {
-        let wanted = |n: usize| common::selected(&format!("{group_name}/{kind}/{n}"));
+        let wanted = |n: usize| common::selected_at(group_name, kind, n);
         for w in workloads(kind, &wanted) {
             let n = w.foam.len();
             if scheme == Scheme::Fire && n > tight_max_n() {

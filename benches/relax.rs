@@ -108,10 +108,7 @@ struct Id<'a> {
 impl Id<'_> {
     /// Whether criterion's filter selects it (`common::selected`).
     fn selected(&self) -> bool {
-        common::selected(&format!(
-            "{}/{}/{}",
-            self.group, self.function, self.parameter
-        ))
+        common::selected_at(self.group, self.function, &self.parameter)
     }
 }
 
@@ -201,7 +198,7 @@ fn relax_vs_n(c: &mut Criterion<Clock>) {
             let label = |scheme: Scheme| format!("{scheme}-phi{phi}");
             if !SCHEMES
                 .iter()
-                .any(|&s| common::selected(&format!("relax/{}/{n}", label(s))))
+                .any(|&s| common::selected_at("relax", &label(s), n))
             {
                 continue;
             }
@@ -247,7 +244,7 @@ fn relax_vs_n(c: &mut Criterion<Clock>) {
 fn sweep(c: &mut Criterion<Clock>) {
     let n = 100;
     let scheme = SolverParams::default().scheme;
-    if !common::selected(&format!("sweep/{scheme}/{n}")) {
+    if !common::selected_at("sweep", scheme.name(), n) {
         return;
     }
     let mut group = c.benchmark_group("sweep");
@@ -415,7 +412,7 @@ fn block_reuse(c: &mut Criterion<Clock>) {
     for n in disordered_sizes(&[100, 1000]) {
         if ![true, false]
             .iter()
-            .any(|&reuse| common::selected(&format!("skip/{}/{n}", label(reuse))))
+            .any(|&reuse| common::selected_at("skip", &label(reuse), n))
         {
             continue;
         }

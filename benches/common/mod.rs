@@ -240,6 +240,12 @@ pub fn selected(id: &str) -> bool {
     }
 }
 
+/// [`selected`] for the benchmark `group/function/parameter`, criterion's id of
+/// `BenchmarkId::new(function, parameter)` in `group`.
+pub fn selected_at(group: &str, function: &str, parameter: impl std::fmt::Display) -> bool {
+    selected(&format!("{group}/{function}/{parameter}"))
+}
+
 /// Throughput of a benchmark over `n` bubbles.
 pub fn bubbles(n: usize) -> Throughput {
     Throughput::Elements(n as u64)
