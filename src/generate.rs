@@ -170,14 +170,15 @@ fn check_fits(lx: Real, ly: Real, radii: &[Real]) -> Result<(), GenerateError> {
 
 /// The start both random generators share: `phi` and `aspect` checked, the generator seeded
 /// with `seed` (ChaCha8), the `n` radii drawn first ([`lognormal_radii`]), and the box at
-/// `phi` checked to hold the largest bubble. The returned generator goes on to the centres.
+/// `phi` checked to hold the largest bubble. Returns the generator (it goes on to the
+/// centres), the radii and their disk area Σπr².
 fn seeded_radii(
     n: usize,
     cv: Real,
     phi: Real,
     aspect: Real,
     seed: u64,
-) -> Result<(ChaCha8Rng, Vec<Real>), GenerateError> {
+) -> Result<(ChaCha8Rng, Vec<Real>, Real), GenerateError> {
     if !(phi > 0.0 && phi < 1.0) {
         return Err(FoamError::BadLiquidFraction(phi).into());
     }
@@ -187,7 +188,7 @@ fn seeded_radii(
     let disk_area: Real = radii.iter().map(|r| PI * r * r).sum();
     let (lx, ly) = box_sides(disk_area / (1.0 - phi), aspect);
     check_fits(lx, ly, &radii)?;
-    Ok((rng, radii))
+    Ok((rng, radii, disk_area))
 }
 
 /// A random overlap-free polydisperse foam of `n` bubbles at liquid fraction `phi` in a box
@@ -201,8 +202,7 @@ pub fn random_unjammed_in(
     aspect: Real,
     seed: u64,
 ) -> Result<Foam, GenerateError> {
-    let (mut rng, radii) = seeded_radii(n, cv, phi, aspect, seed)?;
-    let disk_area: Real = radii.iter().map(|r| PI * r * r).sum();
+    let (mut rng, radii, disk_area) = seeded_radii(n, cv, phi, aspect, seed)?;
     let sides_at = |liquid: Real| box_sides(disk_area / (1.0 - liquid), aspect);
     let phi_start = phi.max(0.5);
     let (lx0, ly0) = sides_at(phi_start);
@@ -821,8 +821,7 @@ pub fn soft_disk_packing_observed(
     seed: u64,
     observe: &mut dyn FnMut(&Progress) -> Control,
 ) -> Result<SoftPacking, GenerateError> {
-    let (mut rng, radii) = seeded_radii(n, cv, phi, aspect, seed)?;
-    let disk_area: Real = radii.iter().map(|r| PI * r * r).sum();
+    let (mut rng, radii, disk_area) = seeded_radii(n, cv, phi, aspect, seed)?;
     let (lx, ly) = box_sides(disk_area / (1.0 - phi), aspect);
     let bx = PeriodicBox::new(lx, ly).map_err(FoamError::from)?;
     let mut pos: Vec<Vec2> = (0..n)
