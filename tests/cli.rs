@@ -279,7 +279,32 @@ fn a_compression_beyond_the_validity_limit_is_reported_with_the_sweep_that_does_
             && log.contains("--from 0.19 --to 0.14 --step 0.01"),
         "{log}"
     );
+    assert!(
+        log.contains("no state at φ = 0.14 could be solved") && !log.contains("max net force"),
+        "{log}"
+    );
     assert_eq!(json(&out)["stop"], "validity_exceeded");
+    // The same step in a sweep says so in its progress line.
+    let sweep = dir.path("sweep");
+    let log = ok(&[
+        "sweep",
+        s(&start),
+        "--from",
+        "0.2",
+        "--to",
+        "0.14",
+        "--step",
+        "0.06",
+        "-o",
+        s(&sweep),
+    ]);
+    assert!(
+        log.contains(
+            "φ = 0.1400  NOT converged (validity_exceeded)  no state could be solved (400 \
+             overlap-separating steps), the start is kept"
+        ),
+        "{log}"
+    );
 }
 
 /// A `generate --packed` start at 0.12 whose soft-disk overlaps Morse–Witten cannot hold
@@ -313,6 +338,13 @@ fn a_packed_start_beyond_the_validity_limit_is_reported_with_the_route_through_0
         "{log}"
     );
     assert!(!log.contains("Compress in steps instead"), "{log}");
+    // It fails at the first force solve: the report says so instead of describing the
+    // unsolved start (no contacts, "max net force 0") as if it were the result.
+    assert!(
+        log.contains("no state at φ = 0.12 could be solved (400 overlap-separating steps"),
+        "{log}"
+    );
+    assert!(!log.contains("max net force"), "{log}");
     assert_eq!(json(&out)["stop"], "validity_exceeded");
 }
 

@@ -408,6 +408,7 @@ pub(crate) fn relax(
         iterations: 0,
         contact_changes: 0,
         action_reaction_residual: 0.0,
+        kept_start: false,
     };
     let start = initial_forces(foam);
     let mut cand = match state.evaluate(&pos, &start) {
@@ -416,6 +417,7 @@ pub(crate) fn relax(
             Some(c) => c,
             None => {
                 outcome.stop = stop_from_failure(&failed.0, failed.1);
+                outcome.kept_start = true;
                 return (outcome, state.work);
             }
         },

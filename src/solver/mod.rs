@@ -255,6 +255,11 @@ pub struct SolveReport {
     /// Newton and CG iterations: the cost of a relaxation that does not depend on the
     /// machine. Zero for the paper's scheme.
     pub force_work: ForceSolveWork,
+    /// No iterate was accepted: the default schemes' first force solve failed and pushing
+    /// the overlapping disks apart did not make it succeed, so the foam is the start (at the
+    /// requested φ) and `conditions` describe that unsolved start, not a foam. Always false
+    /// for the paper's scheme, whose iterates are always kept.
+    pub kept_start: bool,
 }
 
 /// Where a relaxation stands, shown to the observer of [`relax_observed`] once per
@@ -335,6 +340,7 @@ pub fn relax_observed(
         action_reaction_residual: outcome.action_reaction_residual,
         failed_condition,
         force_work,
+        kept_start: outcome.kept_start,
     }
 }
 
@@ -384,6 +390,8 @@ pub(crate) struct SchemeOutcome {
     pub iterations: usize,
     pub contact_changes: usize,
     pub action_reaction_residual: Real,
+    /// No iterate was accepted (see [`SolveReport::kept_start`]).
+    pub kept_start: bool,
 }
 
 /// Contacts as (i, j, shift) keys with i < j, sorted (a sorted vector, not a hash set: at
@@ -444,6 +452,35 @@ mod tests {
                 assert!(again.converged, "{scheme}: {}", again.stop);
             }
         }
+    }
+
+    /// The 500-bubble unjammed foam of seed 1 compressed 0.2 → 0.14 in one affine step has
+    /// overlaps beyond eq. (10) that pushing apart does not relieve in time: no iterate is
+    /// accepted, the foam is the start and the report says so; a foam that converges has
+    /// `kept_start` false.
+    #[test]
+    fn a_start_that_cannot_be_solved_is_kept_and_reported_as_such() {
+        let mut foam = crate::generate::random_unjammed(500, 0.2, 0.2, 1).unwrap();
+        foam.set_liquid_fraction(0.14).unwrap();
+        let start = foam.positions().to_vec();
+        for scheme in [Scheme::Fire, Scheme::Newton] {
+            let params = SolverParams {
+                scheme,
+                ..SolverParams::default()
+            };
+            let report = relax(&mut foam, &params);
+            assert!(report.kept_start, "{scheme}: {}", report.stop);
+            assert!(
+                matches!(report.stop, StopReason::ValidityExceeded { .. }),
+                "{scheme}: {}",
+                report.stop
+            );
+            assert_eq!(foam.positions(), &start[..], "{scheme}");
+        }
+        let mut fine = crate::generate::random_unjammed(30, 0.2, 0.25, 2).unwrap();
+        fine.set_liquid_fraction(0.2).unwrap();
+        let report = relax(&mut fine, &SolverParams::default());
+        assert!(report.converged && !report.kept_start);
     }
 
     #[test]

@@ -834,6 +834,7 @@ pub(crate) fn relax(
         iterations: 0,
         contact_changes: 0,
         action_reaction_residual: 0.0,
+        kept_start: false,
     };
     if params.max_iterations == 0 {
         return outcome;

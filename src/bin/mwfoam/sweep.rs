@@ -227,6 +227,13 @@ impl Step {
         } else {
             format!("NOT converged ({})", r.stop.code())
         };
+        if r.kept_start {
+            return format!(
+                "φ = {:.4}  {status}  no state could be solved ({} overlap-separating steps), \
+                 the start is kept  {:.2} s",
+                self.phi, r.iterations, self.wall_s
+            );
+        }
         format!(
             "φ = {:.4}  {status}  iterations {}  ε = {:.4e}  Z = {:.3}  max net force {:.2e}  {:.2} s",
             self.phi, r.iterations, self.energy, self.coord.z, r.max_net_force, self.wall_s
@@ -547,7 +554,18 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
     } else {
         String::new()
     };
-    eprintln!(
+    if r.kept_start {
+        // The file holds the unsolved start: its contacts and net forces (none for a
+        // configuration without forces) say nothing about the foam at φ.
+        eprintln!(
+            "relax: {status}; no state at φ = {} could be solved ({} overlap-separating steps \
+             tried): {} holds the start, scaled to that φ",
+            a.phi,
+            r.iterations,
+            a.output.display()
+        );
+    } else {
+        eprintln!(
         "relax: {status}; {} iterations{solves}, max net force {:.3e} γ, ε = {:.6e}, Z = {:.4} \
          (without rattlers {:.4}, isostatic {:.4}), {} contacts, φ = {} → {}",
         r.iterations,
@@ -560,6 +578,7 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
         a.phi,
         a.output.display()
     );
+    }
     if matches!(r.stop, StopReason::ValidityExceeded { .. }) {
         if phi_start - a.phi > SWEEP_HINT_DPHI {
             eprintln!(
