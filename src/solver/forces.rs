@@ -186,7 +186,7 @@ impl ForceSolver {
     /// E(F) of the module docs, and with `with_scale` the sum of the magnitudes of its terms
     /// (the scale of its rounding error; 0 without, as on the line search's trials, which
     /// need E only).
-    fn energy(&self, f: &[Real], af: &[Real], par: bool, with_scale: bool) -> (Real, Real) {
+    fn energy(&self, f: &[Real], af: &[Real], par: Split, with_scale: bool) -> (Real, Real) {
         let (q, b) = (&self.q, &self.b);
         reduce_ranges(
             par,
@@ -216,7 +216,7 @@ impl ForceSolver {
         settings: &ForceSolveSettings,
     ) -> Result<ForceSolveStats, ForceSolveFailure> {
         let m = cs.len();
-        let par = cs.n_bubbles_indexed() >= PARALLEL_MIN_BUBBLES;
+        let par = Split::for_bubbles(cs.n_bubbles_indexed());
         let mut f: Vec<Real> = std::mem::take(&mut cs.force);
         for x in f.iter_mut() {
             *x = x.max(0.0);
@@ -378,7 +378,7 @@ impl ForceSolver {
         f: &[Real],
         settings: &ForceSolveSettings,
         stats: &mut ForceSolveStats,
-        par: bool,
+        par: Split,
     ) -> Result<(), usize> {
         let m = f.len();
         let (s, q, diag_a, free) = (&self.s, &self.q, &self.diag_a, &self.free);
@@ -484,7 +484,7 @@ impl ForceSolver {
 
     /// The CG search direction p ← z + β p (β = 0: the first, p = z; p is finite, so 0 · p
     /// adds nothing).
-    fn next_direction(&mut self, beta: Real, par: bool) {
+    fn next_direction(&mut self, beta: Real, par: Split) {
         let cg = &self.cg;
         reduce_runs(
             par,
@@ -540,13 +540,42 @@ const CG_FLOOR: Real = 0.5;
 /// true decrease of E is below its rounding, and stalled.
 const ENERGY_ROUNDING: Real = 1e-13;
 
-/// Bubbles per parallel task, and the smallest foam whose blocks are built and applied in
-/// parallel (below it, the cost of a rayon task exceeds the work). Each bubble's results are
-/// computed the same way whatever the tasks, so the bits do not depend on the thread count.
+/// Bubbles per parallel task. Each bubble's results are computed the same way whatever the
+/// tasks, so the bits do not depend on the thread count.
 const BUBBLES_PER_TASK: usize = 1024;
-const PARALLEL_MIN_BUBBLES: usize = 8 * BUBBLES_PER_TASK;
+/// The smallest foam whose sums are taken over runs of [`ELEMENTS_PER_TASK`] elements
+/// combined in run order ([`Split::runs`]): this fixes the rounding of foams this large,
+/// whether or not the runs go to other threads.
+const RUNS_MIN_BUBBLES: usize = 8 * BUBBLES_PER_TASK;
+/// The smallest foam whose runs and bubble chunks go to the thread pool ([`Split::threads`]).
+/// Below it a force solve's parallel regions are too short to pay for waking another core:
+/// on the 2-core machine of BENCHMARKS.md ("Threads"), 1000 FIRE steps of a 10⁴-bubble foam
+/// took 6.8 s on one thread and 7.6–8.5 s on two, 2·10⁴ bubbles broke even, and 3·10⁴,
+/// 5·10⁴ and 10⁵ bubbles took 0.83, 0.75 and 0.64 of the one-thread time.
+const THREADS_MIN_BUBBLES: usize = 16 * BUBBLES_PER_TASK;
 /// Slots or contacts per parallel task of the element-wise loops.
 const ELEMENTS_PER_TASK: usize = 8192;
+
+/// How the loops of a force solve are split. Decided by the foam's size alone, so that the
+/// results do not depend on the number of threads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Split {
+    /// Sums over runs of [`ELEMENTS_PER_TASK`] elements, combined in run order (else one
+    /// pass over all elements).
+    runs: bool,
+    /// The runs and the chunks of bubbles go to the thread pool (else they run one after
+    /// the other on this thread, with the same results).
+    threads: bool,
+}
+
+impl Split {
+    fn for_bubbles(n: usize) -> Self {
+        Self {
+            runs: n >= RUNS_MIN_BUBBLES,
+            threads: n >= THREADS_MIN_BUBBLES,
+        }
+    }
+}
 /// Largest turn of a slot direction (radians) over which a block is kept, whatever the
 /// forces: bounds the error of a block whose bubble carries no force yet.
 const MAX_TURN: Real = 1e-3;
@@ -679,7 +708,7 @@ impl Blocks {
         debug_assert_eq!(new.reference.len(), n_slots);
         self.rebuilt = reuse.iter().filter(|k| !**k).count();
         new.value.resize(total, 0.0);
-        let parallel = n >= PARALLEL_MIN_BUBBLES;
+        let parallel = Split::for_bubbles(n).threads;
         let (reuse, old) = (&reuse, previous);
         let fill = |bubbles: Range<usize>, values: &mut [Real]| {
             let mut at = 0;
@@ -718,7 +747,7 @@ impl Blocks {
     /// two slots of every contact added (i's first, as the sum of eq. 11 reads).
     fn apply(&mut self, cs: &ContactStore, v: &[Real], out: &mut [Real]) {
         let n = cs.n_bubbles_indexed();
-        let parallel = n >= PARALLEL_MIN_BUBBLES;
+        let parallel = Split::for_bubbles(n).threads;
         let n_slots = 2 * cs.len();
         self.slot_in.resize(n_slots, 0.0);
         self.slot_out.resize(n_slots, 0.0);
@@ -780,23 +809,31 @@ impl Blocks {
 /// "No index": the identity of the minimum-index reductions.
 const NONE_INDEX: usize = usize::MAX;
 
-/// `f(first, run)` on consecutive runs of `ELEMENTS_PER_TASK` elements of `data` (`first` the
-/// index of a run's first element), in parallel if `parallel`, the results combined in run
-/// order — so a sum does not depend on the thread count; else `f(0, data)` once.
+/// With `split.runs`, `f(first, run)` on consecutive runs of `ELEMENTS_PER_TASK` elements of
+/// `data` (`first` the index of a run's first element), on the pool if `split.threads`, the
+/// results combined in run order — so a sum does not depend on the thread count; else
+/// `f(0, data)` once.
 fn reduce_runs<T: Send, R: Send>(
-    parallel: bool,
+    split: Split,
     data: &mut [T],
     f: impl Fn(usize, &mut [T]) -> R + Sync,
     combine: impl Fn(R, R) -> R,
 ) -> R {
-    if !parallel || data.len() <= ELEMENTS_PER_TASK {
+    if !split.runs || data.len() <= ELEMENTS_PER_TASK {
         return f(0, data);
     }
-    let parts: Vec<R> = data
-        .par_chunks_mut(ELEMENTS_PER_TASK)
-        .enumerate()
-        .map(|(k, run)| f(k * ELEMENTS_PER_TASK, run))
-        .collect();
+    let run = |(k, run): (usize, &mut [T])| f(k * ELEMENTS_PER_TASK, run);
+    let parts: Vec<R> = if split.threads {
+        data.par_chunks_mut(ELEMENTS_PER_TASK)
+            .enumerate()
+            .map(run)
+            .collect()
+    } else {
+        data.chunks_mut(ELEMENTS_PER_TASK)
+            .enumerate()
+            .map(run)
+            .collect()
+    };
     parts
         .into_iter()
         .reduce(combine)
@@ -805,18 +842,21 @@ fn reduce_runs<T: Send, R: Send>(
 
 /// [`reduce_runs`] for read-only work over the indices 0..m.
 fn reduce_ranges<R: Send>(
-    parallel: bool,
+    split: Split,
     m: usize,
     f: impl Fn(Range<usize>) -> R + Sync,
     combine: impl Fn(R, R) -> R,
 ) -> R {
-    if !parallel || m <= ELEMENTS_PER_TASK {
+    if !split.runs || m <= ELEMENTS_PER_TASK {
         return f(0..m);
     }
-    let parts: Vec<R> = (0..m.div_ceil(ELEMENTS_PER_TASK))
-        .into_par_iter()
-        .map(|k| f(k * ELEMENTS_PER_TASK..((k + 1) * ELEMENTS_PER_TASK).min(m)))
-        .collect();
+    let run = |k: usize| f(k * ELEMENTS_PER_TASK..((k + 1) * ELEMENTS_PER_TASK).min(m));
+    let runs = 0..m.div_ceil(ELEMENTS_PER_TASK);
+    let parts: Vec<R> = if split.threads {
+        runs.into_par_iter().map(run).collect()
+    } else {
+        runs.map(run).collect()
+    };
     parts
         .into_iter()
         .reduce(combine)
@@ -960,9 +1000,9 @@ mod tests {
 
     #[test]
     fn parallel_blocks_give_the_same_bits_on_any_thread_count() {
-        // 96² bubbles: above PARALLEL_MIN_BUBBLES, so blocks and products go through rayon.
-        let side = 96;
-        assert!(side * side >= PARALLEL_MIN_BUBBLES);
+        // 131² bubbles: above THREADS_MIN_BUBBLES, so blocks and products go through rayon.
+        let side = 131;
+        assert!(side * side >= THREADS_MIN_BUBBLES);
         let Lattice { cs, radii, v, .. } = lattice(side);
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -996,10 +1036,12 @@ mod tests {
 
     #[test]
     fn parallel_solves_give_the_same_bits_on_any_thread_count() {
-        // 96² bubbles: the element-wise loops of the solve run over parallel runs whose
+        // 131² bubbles: the element-wise loops of the solve run over parallel runs whose
         // partial sums are added in run order.
-        let Lattice { cs, radii, .. } = lattice(96);
-        // Shrunk so that the overlaps stay within what eq. (10) allows (645 contacts).
+        let side = 131;
+        assert!(side * side >= THREADS_MIN_BUBBLES);
+        let Lattice { cs, radii, .. } = lattice(side);
+        // Shrunk so that the overlaps stay within what eq. (10) allows.
         let radii: Vec<Real> = radii.iter().map(|r| 0.9 * r).collect();
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -1032,6 +1074,55 @@ mod tests {
             stats.newton_iterations > 1 && stats.residual <= 1e-12,
             "{stats:?}"
         );
+    }
+
+    /// Between RUNS_MIN_BUBBLES and THREADS_MIN_BUBBLES the runs are summed on this thread:
+    /// the same bits as on the pool, so the size that switches threads on changes no result.
+    #[test]
+    fn runs_give_the_same_bits_on_this_thread_and_on_the_pool() {
+        assert_eq!(
+            Split::for_bubbles(10_000),
+            Split {
+                runs: true,
+                threads: false
+            }
+        );
+        let pooled = Split::for_bubbles(THREADS_MIN_BUBBLES);
+        assert!(pooled.runs && pooled.threads);
+        let mut data: Vec<Real> = (0..5 * ELEMENTS_PER_TASK + 17)
+            .map(|k| ((k as Real) * 0.618_033_988_7).sin() * 1e3)
+            .collect();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let sums = |split: Split, data: &mut [Real]| {
+            let by_runs = reduce_runs(
+                split,
+                data,
+                |first, run| {
+                    run.iter()
+                        .enumerate()
+                        .map(|(k, x)| x * (first + k) as Real)
+                        .sum::<Real>()
+                },
+                |a, b| a + b,
+            );
+            let by_ranges = reduce_ranges(
+                split,
+                data.len(),
+                |range| range.map(|c| data[c] * data[c]).sum::<Real>(),
+                |a, b| a + b,
+            );
+            (by_runs.to_bits(), by_ranges.to_bits())
+        };
+        let here = sums(Split::for_bubbles(10_000), &mut data);
+        let pooled = pool.install(|| sums(pooled, &mut data));
+        assert_eq!(here, pooled);
+        // The runs do change the rounding against one pass, which is why they are fixed by
+        // the foam's size and not by the thread count.
+        let whole = sums(Split::for_bubbles(100), &mut data);
+        assert_ne!(whole, here);
     }
 
     /// (A·v) with the blocks built for `cs`, optionally after a build for `before`.

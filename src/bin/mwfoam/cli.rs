@@ -137,9 +137,10 @@ pub struct SolveArgs {
     /// Iteration cap per relaxation (FIRE steps or paper iterations).
     #[arg(long, default_value_t = 200_000, value_name = "K")]
     pub max_iterations: usize,
-    /// Worker threads (default: all cores). A relaxation of 8192 bubbles or more shares
+    /// Worker threads (default: all cores). A relaxation of 16 384 bubbles or more shares
     /// them (the per-bubble blocks of eq. 10 are built and applied in parallel); a smaller
-    /// one runs on one thread. Results never depend on this number.
+    /// one runs on one thread, where a second core costs more than it gives (BENCHMARKS.md,
+    /// "Threads"). Results never depend on this number.
     #[arg(long, value_name = "T")]
     pub threads: Option<usize>,
 }
