@@ -576,6 +576,7 @@ impl Split {
         }
     }
 }
+
 /// Largest turn of a slot direction (radians) over which a block is kept, whatever the
 /// forces: bounds the error of a block whose bubble carries no force yet.
 const MAX_TURN: Real = 1e-3;

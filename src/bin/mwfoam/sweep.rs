@@ -566,18 +566,18 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
         );
     } else {
         eprintln!(
-        "relax: {status}; {} iterations{solves}, max net force {:.3e} γ, ε = {:.6e}, Z = {:.4} \
-         (without rattlers {:.4}, isostatic {:.4}), {} contacts, φ = {} → {}",
-        r.iterations,
-        r.max_net_force,
-        step.energy,
-        step.coord.z,
-        step.coord.z_nonrattler,
-        step.coord.z_isostatic,
-        step.coord.contacts,
-        a.phi,
-        a.output.display()
-    );
+            "relax: {status}; {} iterations{solves}, max net force {:.3e} γ, ε = {:.6e}, \
+             Z = {:.4} (without rattlers {:.4}, isostatic {:.4}), {} contacts, φ = {} → {}",
+            r.iterations,
+            r.max_net_force,
+            step.energy,
+            step.coord.z,
+            step.coord.z_nonrattler,
+            step.coord.z_isostatic,
+            step.coord.contacts,
+            a.phi,
+            a.output.display()
+        );
     }
     if matches!(r.stop, StopReason::ValidityExceeded { .. }) {
         if phi_start - a.phi > SWEEP_HINT_DPHI {
