@@ -581,7 +581,7 @@ impl Split {
 /// forces: bounds the error of a block whose bubble carries no force yet.
 const MAX_TURN: Real = 1e-3;
 
-/// The per-bubble blocks K_b[s,t] = −(R_b/2π) g(θ_s − θ_t) of A = Σ_b R_b G_b (eq. 10),
+/// The per-bubble blocks K_b\[s,t\] = −(R_b/2π) g(θ_s − θ_t) of A = Σ_b R_b G_b (eq. 10),
 /// row-major, and the slot-space buffers of the product A·v.
 #[derive(Debug, Clone, Default)]
 struct Blocks {
