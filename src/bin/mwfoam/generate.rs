@@ -2,7 +2,7 @@
 //! soft-disk packing at a given φ, written as extended XYZ or a state.
 
 use crate::cli::GenerateArgs;
-use crate::sweep::Watch;
+use crate::util::Watch;
 use crate::util::{command_line, CliError, Stop};
 use mwfoam::foam::Foam;
 use mwfoam::generate::{

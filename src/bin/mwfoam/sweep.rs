@@ -11,76 +11,14 @@ use crate::cli::{InputArgs, RelaxArgs, SolveArgs, SweepArgs};
 use crate::util::{
     command_line, different_settings, ensure_dir, first_difference, fnv1a64, print_warnings,
     read_csv, read_json, reproducible_command_line, resume_hint, thread_pool, xyz_seed, CliError,
-    Stop,
+    Stop, Watch,
 };
 use mwfoam::analysis::{self, Coordination};
 use mwfoam::foam::Foam;
 use mwfoam::io::{self, fmt_real, CsvTable, ParamsRecord, StateRecord};
-use mwfoam::solver::{self, Control, Progress, SolveReport, SolverParams, StopReason};
+use mwfoam::solver::{self, SolveReport, SolverParams, StopReason};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// Seconds between two progress lines of one long relaxation (the first after as long).
-const PROGRESS_EVERY_S: f64 = 15.0;
-
-/// Watches one relaxation: stops it as soon as `stop` fires, and, if `label` is given,
-/// prints a progress line to stderr every [`PROGRESS_EVERY_S`] seconds while it runs.
-pub struct Watch<'a> {
-    label: Option<String>,
-    stop: Option<&'a Stop>,
-    start: Instant,
-    next_line_s: f64,
-    tolerance: f64,
-    /// What the iterations are and the unit of the force, for the progress line.
-    steps: &'static str,
-    unit: &'static str,
-}
-
-impl<'a> Watch<'a> {
-    /// A relaxation by `params`: iterations, net force in γ against its tolerance.
-    pub fn new(label: Option<String>, stop: Option<&'a Stop>, params: &SolverParams) -> Self {
-        Self {
-            label,
-            stop,
-            start: Instant::now(),
-            next_line_s: PROGRESS_EVERY_S,
-            tolerance: params.tolerances.net_force,
-            steps: "iterations",
-            unit: " γ",
-        }
-    }
-
-    /// A soft-disk minimisation (`generate --packed`): FIRE steps, the soft-disk net force
-    /// (units of the pair energy) against `tolerance`.
-    pub fn soft_disks(label: String, stop: &'a Stop, tolerance: f64) -> Self {
-        Self {
-            label: Some(label),
-            stop: Some(stop),
-            start: Instant::now(),
-            next_line_s: PROGRESS_EVERY_S,
-            tolerance,
-            steps: "soft-disk FIRE steps",
-            unit: "",
-        }
-    }
-
-    pub fn observe(&mut self, p: &Progress) -> Control {
-        if self.stop.and_then(Stop::cause).is_some() {
-            return Control::Stop;
-        }
-        if let Some(label) = &self.label {
-            let t = self.start.elapsed().as_secs_f64();
-            if t >= self.next_line_s {
-                self.next_line_s = t + PROGRESS_EVERY_S;
-                eprintln!(
-                    "{label}: {} {}, max net force {:.3e}{} (tolerance {:.1e}), {t:.0} s",
-                    p.iterations, self.steps, p.max_net_force, self.unit, self.tolerance
-                );
-            }
-        }
-        Control::Continue
-    }
-}
 
 /// The columns of `sweep.csv`: the contract's eleven first, then extras.
 pub const SWEEP_COLUMNS: [&str; 15] = [

@@ -1,7 +1,8 @@
-//! Errors, the recorded command line, clean stops (signals, wall-time limit), thread pools,
-//! settings comparison and small file helpers.
+//! Errors, the recorded command line, clean stops (signals, wall-time limit), progress lines
+//! of long relaxations, thread pools, settings comparison and small file helpers.
 
 use mwfoam::io::IoError;
+use mwfoam::solver::{Control, Progress, SolverParams};
 use std::fmt;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -346,6 +347,68 @@ fn shell_quote(a: &str) -> String {
         a.to_string()
     } else {
         format!("'{}'", a.replace('\'', r"'\''"))
+    }
+}
+
+/// Seconds between two progress lines of one long relaxation (the first after as long).
+const PROGRESS_EVERY_S: f64 = 15.0;
+
+/// Watches one relaxation: stops it as soon as `stop` fires, and, if `label` is given,
+/// prints a progress line to stderr every [`PROGRESS_EVERY_S`] seconds while it runs.
+pub struct Watch<'a> {
+    label: Option<String>,
+    stop: Option<&'a Stop>,
+    start: Instant,
+    next_line_s: f64,
+    tolerance: f64,
+    /// What the iterations are and the unit of the force, for the progress line.
+    steps: &'static str,
+    unit: &'static str,
+}
+
+impl<'a> Watch<'a> {
+    /// A relaxation by `params`: iterations, net force in γ against its tolerance.
+    pub fn new(label: Option<String>, stop: Option<&'a Stop>, params: &SolverParams) -> Self {
+        Self {
+            label,
+            stop,
+            start: Instant::now(),
+            next_line_s: PROGRESS_EVERY_S,
+            tolerance: params.tolerances.net_force,
+            steps: "iterations",
+            unit: " γ",
+        }
+    }
+
+    /// A soft-disk minimisation (`generate --packed`): FIRE steps, the soft-disk net force
+    /// (units of the pair energy) against `tolerance`.
+    pub fn soft_disks(label: String, stop: &'a Stop, tolerance: f64) -> Self {
+        Self {
+            label: Some(label),
+            stop: Some(stop),
+            start: Instant::now(),
+            next_line_s: PROGRESS_EVERY_S,
+            tolerance,
+            steps: "soft-disk FIRE steps",
+            unit: "",
+        }
+    }
+
+    pub fn observe(&mut self, p: &Progress) -> Control {
+        if self.stop.and_then(Stop::cause).is_some() {
+            return Control::Stop;
+        }
+        if let Some(label) = &self.label {
+            let t = self.start.elapsed().as_secs_f64();
+            if t >= self.next_line_s {
+                self.next_line_s = t + PROGRESS_EVERY_S;
+                eprintln!(
+                    "{label}: {} {}, max net force {:.3e}{} (tolerance {:.1e}), {t:.0} s",
+                    p.iterations, self.steps, p.max_net_force, self.unit, self.tolerance
+                );
+            }
+        }
+        Control::Continue
     }
 }
 
