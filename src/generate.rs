@@ -785,8 +785,8 @@ pub struct SoftPacking {
     pub rattlers: usize,
 }
 
-/// A packing of `n` soft disks at liquid fraction `phi` — the start of a jammed foam, for
-/// any φ, where [`random_unjammed_in`] needs φ ≳ 0.17. Radii, box and seed use as in
+/// A packing of `n` soft disks at liquid fraction `phi` — the start of a jammed foam below
+/// the reach of [`random_unjammed_in`] (φ ≳ 0.17), down to φ = 0.13 (see below). Radii, box and seed use as in
 /// [`random_unjammed_in`] (so the bubbles are the same for a seed); the centres are
 /// uniformly random in the box at φ, and the soft-disk energy V = Σ ½ (1 − d/σ)² of
 /// O'Hern et al. (PRE 68, 011306 (2003), eq. 1) is minimised by FIRE

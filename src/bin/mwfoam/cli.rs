@@ -189,7 +189,7 @@ and box; the centres are uniformly random at φ and the soft-disk energy
 V = Σ ½ (1 − d/(R_i + R_j))² is minimised by FIRE until the largest net force is below 1e-5.
 The disks overlap, so this is not yet a foam in equilibrium: `mwfoam relax start.xyz --phi φ`
 makes one, far faster than a sweep down from 0.17 through the jamming point (a 10⁴-bubble
-foam at 0.14: 3.6 s of soft disks and 51 s of relaxation, BENCHMARKS.md \"Jammed starts\").
+foam at 0.14: 3.6 s of soft disks and 43 s of relaxation, BENCHMARKS.md \"Jammed starts\").
 Use it down to φ = 0.13; for drier foams relax the packing at 0.14 and sweep down from there
 (from a packing at 0.12 a soft-disk overlap can exceed the Morse–Witten validity limit).
 Reports the soft-disk steps, contacts, rattlers and largest overlap on stderr and in the XYZ
@@ -226,7 +226,7 @@ pub struct GenerateArgs {
     #[arg(long, value_name = "P", value_parser = polydispersity)]
     pub polydispersity: f64,
     /// Target liquid fraction φ = 1 − Σπr²/(Lx Ly), in (0, 1); ≳ 0.17 for an unjammed start,
-    /// any with --packed. Not with --jammed (the jamming point sets φ).
+    /// down to 0.13 with --packed. Not with --jammed (the jamming point sets φ).
     #[arg(long, value_name = "PHI", value_parser = liquid_fraction, required_unless_present = "jammed", conflicts_with = "jammed")]
     pub phi: Option<f64>,
     /// Random seed (the configuration is a deterministic function of it).
@@ -240,7 +240,7 @@ pub struct GenerateArgs {
     #[arg(long)]
     pub jammed: bool,
     /// Produce a soft-disk packing at --phi instead of an overlap-free foam: the start for a
-    /// jammed foam at any φ (relax it at the same φ), without sweeping down from 0.17.
+    /// jammed foam at φ down to 0.13 (relax it at the same φ), without sweeping down from 0.17.
     #[arg(long, requires = "phi", conflicts_with = "jammed")]
     pub packed: bool,
     /// Output file: extended XYZ (`.xyz`), or an mwfoam JSON state (`.json`).

@@ -2,8 +2,7 @@
 //! soft-disk packing at a given φ, written as extended XYZ or a state.
 
 use crate::cli::GenerateArgs;
-use crate::util::Watch;
-use crate::util::{command_line, CliError, Stop};
+use crate::util::{command_line, CliError, Stop, Watch};
 use mwfoam::foam::Foam;
 use mwfoam::generate::{
     jammed_packing, random_unjammed_in, soft_disk_packing_observed, GenerateError, JammingProtocol,
