@@ -201,42 +201,49 @@ const VALUE_OPTIONS: [&str; 15] = [
     "--plotting-backend",
 ];
 
-/// Criterion's FILTER argument: a regular expression, or with `--exact` the exact id.
+/// What criterion's command line selects: everything (no FILTER), nothing (`--ignored`),
+/// the ids its FILTER matches as a regular expression, or with `--exact` that one id.
 enum Filter {
+    All,
+    Nothing,
     Regex(regex::Regex),
     Exact(String),
 }
 
-/// Whether criterion's filter on the command line selects the benchmark `id`
-/// ("group/function/parameter"): its FILTER argument as a regular expression, or the exact
-/// id with `--exact`; everything without a filter, nothing with `--ignored`. Criterion keeps
-/// its own filter private, so this reads the arguments the same way.
-pub fn selected(id: &str) -> bool {
-    static FILTER: OnceLock<Option<Filter>> = OnceLock::new();
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    if args.iter().any(|a| a == "--ignored") {
-        return false;
-    }
-    let filter = FILTER.get_or_init(|| {
+impl Filter {
+    fn from_args() -> Self {
+        let args: Vec<String> = std::env::args().skip(1).collect();
+        if args.iter().any(|a| a == "--ignored") {
+            return Filter::Nothing;
+        }
         let exact = args.iter().any(|a| a == "--exact");
         let mut words = args.iter();
         while let Some(a) = words.next() {
             if VALUE_OPTIONS.contains(&a.as_str()) {
                 words.next();
             } else if !a.starts_with('-') {
-                return Some(if exact {
+                return if exact {
                     Filter::Exact(a.clone())
                 } else {
                     Filter::Regex(regex::Regex::new(a).expect("criterion refuses a bad filter too"))
-                });
+                };
             }
         }
-        None
-    });
-    match filter {
-        None => true,
-        Some(Filter::Regex(re)) => re.is_match(id),
-        Some(Filter::Exact(exact)) => exact == id,
+        Filter::All
+    }
+}
+
+/// Whether criterion's filter on the command line selects the benchmark `id`
+/// ("group/function/parameter"): its FILTER argument as a regular expression, or the exact
+/// id with `--exact`; everything without a filter, nothing with `--ignored`. Criterion keeps
+/// its own filter private, so this reads the arguments the same way (once per process).
+pub fn selected(id: &str) -> bool {
+    static FILTER: OnceLock<Filter> = OnceLock::new();
+    match FILTER.get_or_init(Filter::from_args) {
+        Filter::All => true,
+        Filter::Nothing => false,
+        Filter::Regex(re) => re.is_match(id),
+        Filter::Exact(exact) => exact == id,
     }
 }
 
