@@ -7,15 +7,21 @@
 //! - [`Scheme::Paper`]: the iteration of section 4 exactly as published ([`paper`]), kept as
 //!   the reference users compare with.
 //!
+//! [`relax_at`] relaxes at a requested liquid fraction, continuing in φ where one affine
+//! compression step would exceed the validity limit ([`continuation`]).
+//!
 //! Every solve returns a [`SolveReport`]: converged or not and why, iterations, the largest
 //! net force, contacts added and removed, and the residuals of all equilibrium conditions.
 //! A solve never panics on bad physics and never leaves a non-finite value in the foam: on
 //! failure the foam holds the last good state.
 
+mod continuation;
 pub mod fire;
 pub mod forces;
 mod newton;
 pub mod paper;
+
+pub use continuation::{relax_at, PhiRelaxation, PHI_STEP, PHI_STEP_MIN};
 
 use crate::equilibrium::{EquilibriumCheck, Tolerances};
 use crate::foam::Foam;

@@ -1,0 +1,115 @@
+//! Relaxation at a requested liquid fraction, with continuation in φ where one affine step
+//! asks for more than eq. (10) can give.
+//!
+//! [`relax_at`] first rescales the foam affinely to the target φ (at fixed radii, as
+//! [`Foam::set_liquid_fraction`]) and relaxes it there. A large compression of a foam can
+//! leave undeformed overlaps that no force satisfies — the deformation asked of a contact lies
+//! beyond the maximum of x(f) (eq. 7, the Morse–Witten validity limit) — and the relaxation
+//! then stops with [`StopReason::ValidityExceeded`]. That says nothing about the foam *at*
+//! φ: the same foam compressed gradually, as a sweep does, may have an equilibrium there. So
+//! in that case the relaxation starts again from the given foam and walks to the target
+//! through intermediate liquid fractions, each relaxed to the same tolerances, exactly as
+//! `mwfoam sweep --from φ0 --to φ --step 0.01` would: steps of [`PHI_STEP`], halved (down to
+//! [`PHI_STEP_MIN`]) from the last equilibrium whenever a step exceeds the validity limit.
+//! Only when even the smallest step fails is the limit reported, with the contact named:
+//! the foam then has no Morse–Witten equilibrium on this path.
+
+use super::{relax_observed, Control, Progress, SolveReport, SolverParams, StopReason};
+use crate::foam::{Foam, FoamError};
+use crate::math::Real;
+
+/// Largest φ step of the continuation: the step of a coarse sweep above jamming, and small
+/// enough below it that a relaxed foam compressed by it stays within the validity limit in
+/// the sweeps of `tests/disordered.rs`.
+pub const PHI_STEP: Real = 0.01;
+
+/// Smallest φ step before the validity limit is taken as the foam's own.
+pub const PHI_STEP_MIN: Real = 1.0 / 1024.0 * PHI_STEP;
+
+/// The outcome of [`relax_at`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhiRelaxation {
+    /// The report of the last relaxation (at the target φ, unless a step on the way failed
+    /// or was interrupted; `report.iterations` counts that relaxation only).
+    pub report: SolveReport,
+    /// Iterations of every relaxation made, including the direct attempt that failed.
+    pub iterations: usize,
+    /// The liquid fractions relaxed on the way to the target, in order (empty when the direct
+    /// relaxation was enough), each to the full tolerances.
+    pub path: Vec<Real>,
+    /// The liquid fraction of the state in the foam: the target unless the walk stopped early.
+    pub phi: Real,
+}
+
+/// Relax `foam` at liquid fraction `phi`, continuing in φ where one affine step exceeds the
+/// validity limit (module docs). `observe` sees the progress of every relaxation made, with
+/// the iterations counted from the first; when it stops a relaxation, the foam holds the
+/// iterate reached at the φ of [`PhiRelaxation::phi`], from which a new call continues.
+///
+/// An error only for a φ the box cannot take (out of (0, 1), or a bubble too large for
+/// the box); the foam is then unchanged.
+pub fn relax_at(
+    foam: &mut Foam,
+    phi: Real,
+    params: &SolverParams,
+    observe: &mut dyn FnMut(&Progress) -> Control,
+) -> Result<PhiRelaxation, FoamError> {
+    let start = foam.clone();
+    let phi0 = foam.liquid_fraction();
+    foam.set_liquid_fraction(phi)?;
+    let mut done = 0;
+    let mut counted = |p: &Progress, done: usize| {
+        observe(&Progress {
+            iterations: done + p.iterations,
+            max_net_force: p.max_net_force,
+        })
+    };
+    let report = relax_observed(foam, params, &mut |p| counted(p, 0));
+    done += report.iterations;
+    if !matches!(report.stop, StopReason::ValidityExceeded { .. }) || (phi0 - phi).abs() <= PHI_STEP
+    {
+        return Ok(PhiRelaxation {
+            report,
+            iterations: done,
+            path: Vec::new(),
+            phi,
+        });
+    }
+    // The walk: `good` is the last equilibrium (the start, before the first step).
+    let mut good = start;
+    let mut good_phi = phi0;
+    let mut step = PHI_STEP;
+    let mut path = Vec::new();
+    loop {
+        let towards = (phi - good_phi).signum();
+        let next = if (phi - good_phi).abs() <= step {
+            phi
+        } else {
+            good_phi + towards * step
+        };
+        let mut trial = good.clone();
+        trial.set_liquid_fraction(next)?;
+        let report = relax_observed(&mut trial, params, &mut |p| counted(p, done));
+        done += report.iterations;
+        let exceeded = matches!(report.stop, StopReason::ValidityExceeded { .. });
+        if exceeded && step > PHI_STEP_MIN {
+            step *= 0.5;
+            continue;
+        }
+        path.push(next);
+        let finished = next == phi || !report.converged;
+        *foam = trial;
+        if finished {
+            return Ok(PhiRelaxation {
+                report,
+                iterations: done,
+                path,
+                phi: next,
+            });
+        }
+        good = foam.clone();
+        good_phi = next;
+        // After a halving, lengthen again while the steps succeed.
+        step = (2.0 * step).min(PHI_STEP);
+    }
+}

@@ -1,0 +1,92 @@
+//! `solver::relax_at`: a relaxation at a liquid fraction far below the start's reaches an
+//! equilibrium there by continuation in φ, where one affine step exceeds the validity limit
+//! (eq. 10 has no solution for the overlaps it leaves).
+
+use mwfoam::equilibrium::{check, Tolerances};
+use mwfoam::generate::random_unjammed;
+use mwfoam::solver::{relax, relax_at, Control, SolverParams, StopReason, PHI_STEP};
+
+#[test]
+fn a_thousand_bubbles_relax_from_0_25_to_0_12() {
+    let params = SolverParams::default();
+    let start = random_unjammed(1000, 0.2, 0.25, 1).expect("unjammed start");
+
+    // One affine step from 0.25 to 0.12 asks for more than eq. (10) can give ...
+    let mut direct = start.clone();
+    direct.set_liquid_fraction(0.12).unwrap();
+    let report = relax(&mut direct, &params);
+    assert!(
+        matches!(report.stop, StopReason::ValidityExceeded { .. }),
+        "the direct step was expected to exceed the validity limit, got {}",
+        report.stop
+    );
+
+    // ... and the continuation gets there.
+    let mut foam = start.clone();
+    let mut seen = 0;
+    let out = relax_at(&mut foam, 0.12, &params, &mut |p| {
+        assert!(
+            p.iterations >= seen,
+            "iterations are counted across relaxations"
+        );
+        seen = p.iterations;
+        Control::Continue
+    })
+    .unwrap();
+    eprintln!(
+        "0.25 → 0.12 by continuation: {} relaxations at φ = {:?}, {} iterations in all \
+         (the direct attempt {})",
+        out.path.len(),
+        out.path,
+        out.iterations,
+        report.iterations
+    );
+    assert!(out.report.converged, "stopped: {}", out.report.stop);
+    assert_eq!(out.phi, 0.12);
+    assert!((foam.liquid_fraction() - 0.12).abs() < 1e-12);
+    // Every condition (A)–(D), checked independently of the report.
+    let c = check(&foam);
+    assert!(
+        c.passes(&Tolerances::default()),
+        "{:?}",
+        c.failure(&Tolerances::default())
+    );
+    // The walk: in order, no step longer than PHI_STEP, ending at the target.
+    assert_eq!(*out.path.last().unwrap(), 0.12);
+    let mut previous = 0.25;
+    for &phi in &out.path {
+        assert!(
+            phi < previous && previous - phi <= PHI_STEP + 1e-12,
+            "{previous} → {phi}"
+        );
+        previous = phi;
+    }
+    assert!(out.iterations > out.report.iterations);
+}
+
+#[test]
+fn a_small_step_is_one_relaxation() {
+    let params = SolverParams::default();
+    let mut a = random_unjammed(100, 0.2, 0.25, 2).expect("unjammed start");
+    let mut b = a.clone();
+    let out = relax_at(&mut a, 0.2, &params, &mut |_| Control::Continue).unwrap();
+    b.set_liquid_fraction(0.2).unwrap();
+    let report = relax(&mut b, &params);
+    assert!(out.path.is_empty());
+    assert_eq!(out.report, report);
+    assert_eq!(out.iterations, report.iterations);
+    assert_eq!(a.positions(), b.positions());
+}
+
+#[test]
+fn a_phi_the_box_cannot_take_is_an_error_and_leaves_the_foam() {
+    let mut foam = random_unjammed(50, 0.2, 0.25, 3).expect("unjammed start");
+    let before = foam.clone();
+    assert!(
+        relax_at(&mut foam, 1.5, &SolverParams::default(), &mut |_| {
+            Control::Continue
+        })
+        .is_err()
+    );
+    assert_eq!(foam, before);
+}
