@@ -1,6 +1,6 @@
 //! Observables of a foam state: read-only views.
 //!
-//! - Excess energy, eq. (18), normalised per bubble (physics notes):
+//! - Excess energy, eq. (18), normalised per bubble (docs/physics.md, "The excess energy ε"):
 //!   ε = (1 / (4π R0 γ N)) Σ_i Σ_j x_ij F_ij, with R0 the mean radius; the energy of bubble i
 //!   is ε_i = (1 / (4π R0 γ)) Σ_j x_ij F_ij, so that ε is the mean of the ε_i.
 //! - Coordination Z = 2 M / N over all bubbles, and over non-rattlers: bubbles with fewer than

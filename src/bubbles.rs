@@ -95,7 +95,7 @@ impl Bubbles {
     }
 
     /// Polydispersity as the coefficient of variation std(R)/⟨R⟩ (population std):
-    /// the number users set (see the physics notes).
+    /// the number users set (docs/physics.md, "Polydispersity").
     pub fn polydispersity_cv(&self) -> Real {
         let n = self.len() as Real;
         let mean = self.mean_radius();

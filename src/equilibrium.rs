@@ -10,7 +10,7 @@
 //! - every contact force is ≥ 0, and no non-contacting pair overlaps by eq. (17).
 //!
 //! Net force alone is not enough: in an ordered foam it vanishes by symmetry for any set of
-//! equal forces (physics notes, "Convergence").
+//! equal forces (docs/physics.md, "What equilibrium means").
 
 use crate::contacts::canonical_key;
 use crate::foam::Foam;

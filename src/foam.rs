@@ -1,7 +1,7 @@
 //! A foam: bubbles in a periodic box with their contact network, the state every solver
 //! reads and writes and every observable is computed from.
 //!
-//! Liquid fraction φ = 1 − Σ π R_i² / (Lx Ly) (physics notes). [`Foam::set_liquid_fraction`]
+//! Liquid fraction φ = 1 − Σ π R_i² / (Lx Ly) (docs/physics.md). [`Foam::set_liquid_fraction`]
 //! rescales the box and the centres affinely at fixed radii and keeps the contacts and their
 //! forces, so that a step of a sweep starts from the previous equilibrium.
 

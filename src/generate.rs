@@ -6,7 +6,7 @@
 //!   liquid fraction: φ = 1 − π / (d² √3/2). At φc = 1 − π/(2√3) the disks just touch.
 //! - [`lognormal_radii`]: radii from a log-normal distribution, then shifted and scaled so the
 //!   sample has mean exactly 1 and coefficient of variation exactly `cv` (the polydispersity
-//!   users set; see the physics notes). Refused if that would make a radius ≤ 0.05.
+//!   users set; docs/physics.md, "Polydispersity"). Refused if that would make a radius ≤ 0.05.
 //! - [`random_unjammed`] (square box) and [`random_unjammed_in`] (box of aspect ratio
 //!   A = Lx/Ly, Lx = √(A·area), Ly = √(area/A), area = Σπr²/(1 − φ)): uniformly random
 //!   centres at liquid fraction 0.5, compressed affinely to the target φ in ten steps, each

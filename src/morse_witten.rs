@@ -9,7 +9,7 @@
 //! - eq. (10): x_ij = −(R_i/2πγ) Σ_k F_ik g(Δθ_jk) − R_i F_ij² / (2γ² (2 + R_i/R_j + R_j/R_i));
 //! - eq. (17): x_ij = R_j/(R_i + R_j) [ρ_i(θ_ij) + ρ_j(θ_ji) − |c_j − c_i|], overlap if > 0.
 //!
-//! Conventions fixed by the physics notes: θ is wrapped to (−π, π] and g is even; a
+//! Conventions fixed in docs/physics.md: θ is wrapped to (−π, π] and g is even; a
 //! contact force F ≥ 0 is repulsive.
 
 use crate::math::{Real, Vec2};

@@ -39,7 +39,7 @@
 //!   the smallest separation found without overlap.
 //!
 //! The paper reports a relative error of eq. (9) below 2 % for f < 0.5 (Figure 3); the
-//! reference numbers in the physics notes (Reference 1) give at most 2.2 % (ΔR = 0, f = 0.5).
+//! reference numbers of docs/physics.md (Reference 1) give at most 2.2 % (ΔR = 0, f = 0.5).
 
 use crate::math::{Real, Vec2};
 use crate::morse_witten::{g, two_bubble_separation_change};

@@ -324,7 +324,7 @@ fn hexagonal_and_two_bubble_commands_write_their_figures() {
     let rows: Vec<Vec<&str>> = table.lines().map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 31);
     let col = |name: &str| rows[0].iter().position(|h| *h == name).unwrap();
-    // Δφ = 0.001: the analytic Morse–Witten ε of Reference 2, 1.644207e-6.
+    // Δφ = 0.001: the analytic Morse–Witten ε of docs/physics.md, Reference 2, 1.644207e-6.
     let e: f64 = rows[1][col("energy_per_bubble")].parse().unwrap();
     assert!((e - 1.644207e-6).abs() < 1e-11, "{e}");
     assert_eq!(rows[30][col("stop")], "validity_exceeded");
@@ -335,7 +335,7 @@ fn hexagonal_and_two_bubble_commands_write_their_figures() {
     let log = ok(&["two-bubble", "--points", "2", "-o", s(&two)]);
     assert!(log.contains("6 rows"), "{log}");
     let t = read(&two.join("two_bubble_table.csv"));
-    // ΔR = 0, f = 0.5: geometric 0.090103 (Reference 1).
+    // ΔR = 0, f = 0.5: geometric 0.090103 (docs/physics.md, Reference 1).
     let row = t.lines().find(|l| l.starts_with("0.0,0.5,")).unwrap();
     let g: f64 = row.split(',').nth(2).unwrap().parse().unwrap();
     assert!((g - 0.090103).abs() < 1e-6, "{row}");

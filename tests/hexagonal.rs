@@ -1,4 +1,4 @@
-//! The ordered hexagonal monodisperse foam (Figure 6a; physics notes, Reference 2): by symmetry
+//! The ordered hexagonal monodisperse foam (Figure 6a; docs/physics.md, Reference 2): by symmetry
 //! all six forces are equal and eq. (10) with the geometry give x/R = k f − f²/8 =
 //! 1 − sqrt(φh / (φh + Δφ)), k = (6 − √3π)/(2π), ε = (3/2π)(x/R) f.
 
@@ -17,7 +17,7 @@ fn phi_c() -> f64 {
     1.0 - PHI_H
 }
 
-/// Reference 2 of the physics notes: (Δφ, f, ε Morse–Witten, ε Princen).
+/// docs/physics.md, Reference 2: (Δφ, f, ε Morse–Witten, ε Princen).
 const REFERENCE: [(f64, f64, f64, f64); 6] = [
     (0.001, 0.006251, 1.644207e-06, 1.639469e-06),
     (0.002, 0.012606, 6.625696e-06, 6.586354e-06),

@@ -1,5 +1,5 @@
 //! The paper's scheme of section 4 (`Scheme::Paper`), run as published, against the reference
-//! numbers of the physics notes (Reference 2: hexagonal foam; Reference 4: what a literal
+//! numbers of docs/physics.md (Reference 2: hexagonal foam; Reference 4: what a literal
 //! reading does).
 //!
 //! Findings these tests pin down (numbers printed with `-- --nocapture`):
@@ -36,7 +36,7 @@ fn paper_params(net_force: f64, max_iterations: usize) -> SolverParams {
     p
 }
 
-/// ε = (1 / (4π R0 N)) Σ_contacts F (x_ij + x_ji), R0 the mean radius (physics notes).
+/// ε = (1 / (4π R0 N)) Σ_contacts F (x_ij + x_ji), R0 the mean radius (docs/physics.md, eq. 18).
 fn excess_energy(foam: &Foam) -> f64 {
     let cs = &foam.contacts;
     let sum: f64 = (0..cs.len())

@@ -1,4 +1,4 @@
-//! The geometric two-bubble test of Figure 3 against Reference 1 of the physics notes,
+//! The geometric two-bubble test of Figure 3 against docs/physics.md, Reference 1,
 //! eq. (9), an independent continuous-curve computation, and analytic overlap areas.
 
 use mwfoam::math::{Real, Vec2};
@@ -7,7 +7,7 @@ use mwfoam::two_bubble::{
 };
 use std::f64::consts::PI;
 
-/// Reference 1 (physics notes): ΔR, f, geometric 1 − Δ12/2, eq. (9) rel. error,
+/// docs/physics.md, Reference 1: ΔR, f, geometric 1 − Δ12/2, eq. (9) rel. error,
 /// linear-only rel. error.
 const REFERENCE: [(Real, Real, Real, Real, Real); 9] = [
     (0.0, 0.1, 0.022627, -0.0002, 0.055),

@@ -9,7 +9,7 @@
 //! (3) moves the centres by FIRE (Bitzek et al. 2006) with the net force of eq. (13) as the
 //! force, until the largest net force is below the tolerance (condition D).
 //!
-//! Departures from section 4 of the paper, and why (physics notes, Reference 4): the split of
+//! Departures from section 4 of the paper, and why (docs/physics.md, Reference 4): the split of
 //! a deformation between the two bubbles of a contact follows from eq. (10) instead of the
 //! fixed ratio of eqs. (15) and (17), which contradicts eq. (7); contacts appear and vanish
 //! through the complementarity conditions, all at once and consistently, instead of by one

@@ -73,7 +73,7 @@ pub struct PaperParams {
     /// Damping a of the force update, eq. (14). Paper: 0.9.
     pub damping: Real,
     /// Step b of the centre update, eq. (16), in R0/γ. Paper: 0.1 (linearly unstable for the
-    /// hexagonal foam at Δφ ≤ 0.015 per Reference 4 of the physics notes; 0.07 is stable).
+    /// hexagonal foam at Δφ ≤ 0.015 per docs/physics.md, Reference 4; 0.07 is stable).
     pub step: Real,
 }
 
@@ -446,7 +446,7 @@ mod tests {
             assert_eq!(report.iterations, *seen.last().unwrap(), "{scheme}");
             assert!(seen.windows(2).all(|w| w[0] < w[1]), "{scheme}: {seen:?}");
             // The iterate reached is a state like any other: relaxing it again converges
-            // (the paper's scheme does not settle jammed foams; physics notes, Reference 4).
+            // (the paper's scheme does not settle jammed foams; docs/physics.md, Reference 4).
             if scheme != Scheme::Paper {
                 let again = relax(&mut foam, &params);
                 assert!(again.converged, "{scheme}: {}", again.stop);

@@ -1,11 +1,11 @@
 //! The iterative scheme of section 4 of the paper, exactly as published: the reference that
-//! users compare the default scheme with, not a solver to rely on (physics notes,
+//! users compare the default scheme with, not a solver to rely on (docs/physics.md,
 //! Reference 4).
 //!
 //! # One iteration
 //!
 //! This is the only place the step order is written down. It follows the flowchart of
-//! Figure 4 in the order of Reference 4 of the physics notes (B → overlaps → A → negative
+//! Figure 4 in the order of docs/physics.md, Reference 4 (B → overlaps → A → negative
 //! forces → C → check → D), with a = `params.paper.damping` (0.9) and
 //! b = `params.paper.step` (0.1 R0/γ):
 //!
