@@ -85,7 +85,8 @@ pub fn relax_at(
         let next = if (phi - good_phi).abs() <= step {
             phi
         } else {
-            good_phi + towards * step
+            // On a grid of 1e-12, so that the path prints as the sweep's φ do.
+            ((good_phi + towards * step) * 1e12).round() / 1e12
         };
         let mut trial = good.clone();
         trial.set_liquid_fraction(next)?;
