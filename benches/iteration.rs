@@ -120,7 +120,7 @@ fn workloads(kind: &'static str, wanted: &dyn Fn(usize) -> bool) -> Vec<Workload
 fn candidates(foam: &Foam) -> ContactStore {
     let n = foam.len();
     let (bx, pos, radii) = (foam.periodic_box(), foam.positions(), foam.radii());
-    let cs = &foam.contacts;
+    let cs = foam.contacts();
     let mut warm = HashMap::new();
     let mut sum = vec![0.0; n];
     for c in 0..cs.len() {

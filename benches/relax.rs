@@ -304,7 +304,7 @@ fn errors(foam: &Foam, reference: &Foam) -> (Real, Real, Real, Real) {
     let mean = d.iter().copied().sum::<Vec2>() / d.len().max(1) as Real;
     let dx = d.iter().map(|v| (*v - mean).length()).fold(0.0, Real::max);
     let forces = |f: &Foam| -> HashMap<(u32, u32, i32, i32), Real> {
-        let cs = &f.contacts;
+        let cs = f.contacts();
         (0..cs.len()).map(|c| (cs.key(c), cs.force[c])).collect()
     };
     let (a, b) = (forces(foam), forces(reference));

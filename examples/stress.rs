@@ -57,7 +57,7 @@ pub fn non_finite(foam: &Foam) -> Option<String> {
             return Some(format!("position of bubble {b} is {p:?}"));
         }
     }
-    let cs = &foam.contacts;
+    let cs = foam.contacts();
     for c in 0..cs.len() {
         let vals = [
             ("force", cs.force[c]),
@@ -216,7 +216,7 @@ pub struct BruteCheck {
 /// Brute-force eq. (17) over every pair and image within reach (bulge bound with |g| ≤
 /// G_ABS_MAX), compared with the cell grid and with `equilibrium::check`.
 pub fn brute_check(foam: &Foam) -> BruteCheck {
-    let cs = &foam.contacts;
+    let cs = foam.contacts();
     let (bx, pos, radii) = (foam.periodic_box(), foam.positions(), foam.radii());
     let bulge: Vec<Real> = (0..foam.len())
         .map(|b| {
@@ -495,7 +495,7 @@ pub fn case_polydisperse(
                 "{} at φ = {:.3} ({} contacts; brute force: {} pairs, grid differs on {}, worst eq. 17 overlap {:.1e})",
                 if last.report.converged { "converged".to_string() } else { format!("STOP {}", last.report.stop) },
                 last.phi,
-                foam.contacts.len(),
+                foam.contacts().len(),
                 b.pairs,
                 b.grid_mismatch,
                 b.worst_overlap
@@ -549,7 +549,7 @@ pub fn case_ratio(scale: usize, verbose: bool, problems: &mut Problems) -> Vec<R
                 "{} at φ = {:.3} ({} contacts, Z {:.2}; brute force: {} pairs, grid differs on {}, worst eq. 17 overlap {:.1e})",
                 if last.report.converged { "converged".to_string() } else { format!("STOP {}", last.report.stop) },
                 last.phi,
-                foam.contacts.len(),
+                foam.contacts().len(),
                 last.z,
                 b.pairs,
                 b.grid_mismatch,
@@ -624,7 +624,7 @@ pub fn case_small_n(problems: &mut Problems) -> Vec<Row> {
                 } else {
                     format!("STOP {}", s.report.stop)
                 },
-                foam.contacts.len(),
+                foam.contacts().len(),
                 s.report.iterations,
                 b.worst_overlap,
                 s.phi
@@ -645,7 +645,7 @@ pub fn case_small_n(problems: &mut Problems) -> Vec<Row> {
                                 out.push(format!(
                                     "φ {phi}: {}",
                                     if s.report.converged {
-                                        format!("ok, {} contacts", foam.contacts.len())
+                                        format!("ok, {} contacts", foam.contacts().len())
                                     } else {
                                         format!("STOP {}", s.report.stop)
                                     }

@@ -15,8 +15,9 @@ use crate::space::{BadBox, PeriodicBox};
 pub struct Foam {
     bx: PeriodicBox,
     bubbles: Bubbles,
-    /// The contact network: every contact with F > 0 after a converged solve.
-    pub contacts: ContactStore,
+    /// The contact network: every contact with F > 0 after a converged solve. Changed only
+    /// inside the crate (the solvers), which keep its per-bubble index current.
+    pub(crate) contacts: ContactStore,
 }
 
 /// Why a foam could not be built or changed.
@@ -67,6 +68,12 @@ impl Foam {
             bubbles,
             contacts,
         })
+    }
+
+    /// The contact network (read-only: [`Foam::with_contacts`] builds a foam with given
+    /// contacts, the solvers change them).
+    pub fn contacts(&self) -> &ContactStore {
+        &self.contacts
     }
 
     pub fn periodic_box(&self) -> &PeriodicBox {

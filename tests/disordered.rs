@@ -43,7 +43,7 @@ fn sweep(n: usize, cv: f64, seed: u64) -> Vec<Step> {
                 "{:?}",
                 c.failure(&Tolerances::default())
             );
-            assert!(foam.contacts.force.iter().all(|f| *f > 0.0));
+            assert!(foam.contacts().force.iter().all(|f| *f > 0.0));
         } else {
             assert!(
                 !matches!(report.stop, StopReason::Converged),

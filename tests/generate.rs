@@ -517,7 +517,7 @@ fn soft_disk_packing_relaxes_to_a_checked_equilibrium_at_its_phi() {
         let c = check(foam);
         let tol = Tolerances::default();
         assert!(c.passes(&tol), "{what}: {:?}", c.failure(&tol));
-        let contacts = foam.contacts.force.iter().filter(|f| **f > 0.0).count();
+        let contacts = foam.contacts().force.iter().filter(|f| **f > 0.0).count();
         let z = 2.0 * contacts as Real / foam.len() as Real;
         assert!(z > 4.0, "{what}: Z = {z}");
     };

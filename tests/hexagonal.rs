@@ -52,11 +52,11 @@ fn tight() -> SolverParams {
 fn assert_analytic(foam: &Foam, dphi: f64, eps_mw: f64, label: &str) {
     let f = analytic_force(dphi);
     assert_eq!(
-        foam.contacts.len(),
+        foam.contacts().len(),
         3 * foam.len(),
         "{label}: six contacts per bubble"
     );
-    for &fc in &foam.contacts.force {
+    for &fc in &foam.contacts().force {
         assert!(
             ((fc - f) / f).abs() < 1e-4,
             "{label} Δφ = {dphi}: force {fc} vs analytic {f}"
@@ -70,7 +70,7 @@ fn assert_analytic(foam: &Foam, dphi: f64, eps_mw: f64, label: &str) {
     println!(
         "{label:>10} Δφ = {dphi:.3}  f = {:.6} (analytic {f:.6})  ε = {eps:.6e}  MW table {eps_mw:.6e}  \
          Princen {:.6e} (table {:.6e})",
-        foam.contacts.force[0],
+        foam.contacts().force[0],
         princen(phi_c() - dphi),
         REFERENCE.iter().find(|r| r.0 == dphi).unwrap().3,
     );
@@ -134,8 +134,8 @@ fn beyond_the_validity_limit_the_solver_says_so() {
     for p in foam.positions() {
         assert!(p.is_finite());
     }
-    for c in 0..foam.contacts.len() {
-        assert!(foam.contacts.force[c].is_finite());
+    for c in 0..foam.contacts().len() {
+        assert!(foam.contacts().force[c].is_finite());
     }
 }
 

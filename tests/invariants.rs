@@ -76,12 +76,12 @@ fn converged_foam_satisfies_action_reaction_and_force_balance() {
         c.failure(&params().tolerances)
     );
     assert!(c.net_force.value < 1e-9);
-    assert!(foam.contacts.len() > 60, "the foam must be jammed");
+    assert!(foam.contacts().len() > 60, "the foam must be jammed");
     // Action–reaction: the total force vanishes, and eq. (10) holds on both ends with the
     // one force F_ij = F_ji of each contact.
     let total: Vec2 = foam.net_forces().iter().copied().sum();
     assert!(total.length() < 1e-12);
-    let cs = &foam.contacts;
+    let cs = foam.contacts();
     let r = foam.radii();
     for b in 0..foam.len() {
         for s in cs.slots_of(b) {
@@ -110,8 +110,8 @@ fn translation_across_the_edge_changes_nothing() {
     let moved: Vec<Vec2> = s.positions().iter().map(|p| bx.wrap(*p + t)).collect();
     let translated = compress(rebuild(&s, moved, s.radii().to_vec()));
     assert!(
-        (0..translated.contacts.len())
-            .any(|c| translated.contacts.shift[c] != mwfoam::math::IVec2::ZERO),
+        (0..translated.contacts().len())
+            .any(|c| translated.contacts().shift[c] != mwfoam::math::IVec2::ZERO),
         "some contacts must cross the box edge"
     );
     assert_same_foam(&reference, &translated, "translated");
@@ -151,7 +151,7 @@ fn a_supercell_of_periodic_images_is_the_same_foam() {
     assert!(report.converged, "{}", report.stop);
     let (e1, e2) = (energy_per_bubble(&foam), energy_per_bubble(&super_foam));
     assert!(((e1 - e2) / e1).abs() < 1e-6, "ε {e1} vs supercell {e2}");
-    assert_eq!(super_foam.contacts.len(), 2 * foam.contacts.len());
+    assert_eq!(super_foam.contacts().len(), 2 * foam.contacts().len());
     let single = sorted_forces(&foam);
     let double = sorted_forces(&super_foam);
     for (k, f) in single.iter().enumerate() {
@@ -176,7 +176,7 @@ fn the_same_input_gives_the_same_bits() {
 /// Σ_c F_c and the degree of every bubble: what a contact network attached to the wrong
 /// labels would change.
 fn force_sums(foam: &Foam) -> Vec<(f64, usize)> {
-    let cs = &foam.contacts;
+    let cs = foam.contacts();
     (0..foam.len())
         .map(|b| {
             let slots = cs.slots_of(b);
@@ -237,7 +237,7 @@ fn a_foam_relaxed_in_cell_order_comes_back_in_its_own_numbering() {
     assert!(report.converged, "{}", report.stop);
     assert_eq!(report.iterations, 0, "the copies start in equilibrium");
     assert_eq!(super_foam.radii(), &rad[..]);
-    assert_eq!(super_foam.contacts.len(), cx * cy * foam.contacts.len());
+    assert_eq!(super_foam.contacts().len(), cx * cy * foam.contacts().len());
     let (sums, sums_super) = (force_sums(&foam), force_sums(&super_foam));
     for (k, p) in super_foam.positions().iter().enumerate() {
         assert!(

@@ -101,7 +101,7 @@ fn assert_same_foam(a: &Foam, b: &Foam) {
     assert_eq!(a.periodic_box(), b.periodic_box());
     assert_eq!(a.radii(), b.radii());
     assert_eq!(a.positions(), b.positions());
-    let (ca, cb) = (&a.contacts, &b.contacts);
+    let (ca, cb) = (a.contacts(), b.contacts());
     assert_eq!(ca.i, cb.i);
     assert_eq!(ca.j, cb.j);
     assert_eq!(ca.shift, cb.shift);
@@ -198,7 +198,7 @@ fn state_of_relaxed_foam_has_the_contract_keys_and_restarts() {
     assert!((v["phi"].as_f64().unwrap() - 0.13).abs() < 1e-12);
     assert_eq!(v["seed"], 1);
     let contacts = v["contacts"].as_array().unwrap();
-    assert_eq!(contacts.len(), foam.contacts.len());
+    assert_eq!(contacts.len(), foam.contacts().len());
     for c in contacts {
         let c = c.as_array().unwrap();
         assert!(c[0].as_u64().unwrap() < c[1].as_u64().unwrap());
@@ -245,9 +245,9 @@ fn contacts_are_written_lower_index_first() {
     let path = s.path("order.json");
     io::write_state(&path, &rec).unwrap();
     let loaded = io::read_state(&path).unwrap();
-    let c = &loaded.foam.contacts;
+    let c = loaded.foam.contacts();
     assert!((c.distance[0] - 1.5).abs() < 1e-12);
-    assert!((c.normal[0] + foam.contacts.normal[0]).length() < 1e-15);
+    assert!((c.normal[0] + foam.contacts().normal[0]).length() < 1e-15);
     assert_eq!(c.x_ij[0], 0.02);
 }
 
@@ -266,7 +266,8 @@ fn state_positions_outside_the_box_are_wrapped_keeping_contacts() {
     let path = s.file("moved.json", &serde_json::to_string_pretty(&v).unwrap());
     let loaded = io::read_state(&path).unwrap();
     assert_eq!(loaded.wrapped, 2);
-    let (a, b) = (&loaded.foam.contacts, &wrapped(&foam).contacts);
+    let w = wrapped(&foam);
+    let (a, b) = (loaded.foam.contacts(), w.contacts());
     assert_eq!(a.shift, b.shift);
     assert_eq!(a.shift[0], IVec2::new(-1, 0));
     assert_eq!(a.shift[2], IVec2::new(0, 1));
@@ -290,10 +291,10 @@ fn minimal_hand_written_state_is_read() {
     );
     let loaded = io::read_state(&path).unwrap();
     assert_eq!(loaded.foam.len(), 3);
-    assert_eq!(loaded.foam.contacts.len(), 2);
+    assert_eq!(loaded.foam.contacts().len(), 2);
     // Bubble 2 is reached across the x edge.
-    assert_eq!(loaded.foam.contacts.shift[1], IVec2::new(-1, 0));
-    assert!((loaded.foam.contacts.distance[1] - 1.5).abs() < 1e-12);
+    assert_eq!(loaded.foam.contacts().shift[1], IVec2::new(-1, 0));
+    assert!((loaded.foam.contacts().distance[1] - 1.5).abs() < 1e-12);
     assert_eq!(loaded.warnings.len(), 1);
     assert!(loaded.warnings[0].contains("contact_details"));
 }

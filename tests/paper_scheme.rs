@@ -38,7 +38,7 @@ fn paper_params(net_force: f64, max_iterations: usize) -> SolverParams {
 
 /// ε = (1 / (4π R0 N)) Σ_contacts F (x_ij + x_ji), R0 the mean radius (physics notes).
 fn excess_energy(foam: &Foam) -> f64 {
-    let cs = &foam.contacts;
+    let cs = foam.contacts();
     let sum: f64 = (0..cs.len())
         .map(|c| cs.force[c] * (cs.x_ij[c] + cs.x_ji[c]))
         .sum();
@@ -47,7 +47,7 @@ fn excess_energy(foam: &Foam) -> f64 {
 
 /// Every number in the foam is finite.
 fn all_finite(foam: &Foam) -> bool {
-    let cs = &foam.contacts;
+    let cs = foam.contacts();
     foam.positions().iter().all(|p| p.is_finite())
         && cs.force.iter().all(|f| f.is_finite())
         && cs.x_ij.iter().all(|x| x.is_finite())
@@ -87,7 +87,7 @@ fn hexagonal_force(dphi: f64) -> f64 {
 }
 
 fn max_relative_force_error(foam: &Foam, f: f64) -> f64 {
-    foam.contacts
+    foam.contacts()
         .force
         .iter()
         .map(|x| ((x - f) / f).abs())
@@ -114,7 +114,7 @@ fn hexagonal_foam_reaches_the_analytic_forces_once_eq10_is_demanded() {
         let first = relax(&mut foam, &p);
         assert_eq!(first.iterations, 1);
         assert_eq!(
-            foam.contacts.len(),
+            foam.contacts().len(),
             108,
             "six contacts per bubble from eq. (17)"
         );
@@ -134,7 +134,7 @@ fn hexagonal_foam_reaches_the_analytic_forces_once_eq10_is_demanded() {
             assert!(paper_criterion_met(&rep), "{}", rep.stop);
         }
         assert!(rep.converged, "Δφ = {dphi}: {}", rep.stop);
-        assert_eq!(foam.contacts.len(), 108);
+        assert_eq!(foam.contacts().len(), 108);
         let error = max_relative_force_error(&foam, f);
         let eps = excess_energy(&foam);
         let eps_error = ((eps - eps_table) / eps_table).abs();
@@ -193,16 +193,16 @@ fn hexagonal_lattice_is_unstable_under_step_01() {
             let rep = relax(&mut foam, &p);
             assert_eq!(rep.stop, StopReason::IterationCap);
             assert!(all_finite(&foam));
-            let forces = &foam.contacts.force;
+            let forces = &foam.contacts().force;
             let spread = (forces.iter().cloned().fold(f64::MIN, f64::max)
                 - forces.iter().cloned().fold(f64::MAX, f64::min))
                 / hexagonal_force(dphi);
             println!(
                 "{dphi:.3}   {b:.2}   {:8}   {spread:17.3e}   {}",
-                foam.contacts.len(),
+                foam.contacts().len(),
                 rep.contact_changes
             );
-            let intact = foam.contacts.len() == 108 && spread < 1e-8;
+            let intact = foam.contacts().len() == 108 && spread < 1e-8;
             if b < 0.1 || dphi > 0.0151 {
                 assert!(intact, "Δφ = {dphi}, b = {b}: spread {spread:e}");
             } else {
@@ -349,7 +349,7 @@ fn sweep(foam: &mut Foam, p: &SolverParams, from: i32, to: i32) -> Vec<Step> {
             paper_criterion_met(&report),
             report.converged,
             report.iterations,
-            foam.contacts.len(),
+            foam.contacts().len(),
             report.contact_changes,
             report.max_net_force,
             report.action_reaction_residual,
@@ -360,7 +360,7 @@ fn sweep(foam: &mut Foam, p: &SolverParams, from: i32, to: i32) -> Vec<Step> {
         out.push(Step {
             phi,
             report,
-            contacts: foam.contacts.len(),
+            contacts: foam.contacts().len(),
             seconds,
             cpu_seconds,
         });
@@ -453,7 +453,7 @@ fn restarting_after_the_cap_continues_the_same_iteration() {
     }
     assert_eq!(changes, one_call.contact_changes);
     assert_eq!(a.positions(), b.positions());
-    assert_eq!(a.contacts, b.contacts);
+    assert_eq!(a.contacts(), b.contacts());
 }
 
 // ---------------------------------------------------------------------------------------

@@ -309,7 +309,7 @@ proptest! {
     fn forces_are_action_reaction_and_balance(s in spec()) {
         let Some(f0) = start(&s) else { return Err(TestCaseError::reject("generator refused")) };
         let foam = compress(f0, &s).map_err(TestCaseError::reject)?;
-        let cs = &foam.contacts;
+        let cs = foam.contacts();
         for c in 0..cs.len() {
             let [si, sj] = cs.slots_of_contact(c);
             prop_assert_eq!(cs.slot_contact(si), c);
@@ -338,7 +338,7 @@ proptest! {
         let mut foam = compress(f0, &s).map_err(TestCaseError::reject)?;
         let bx = *foam.periodic_box();
         let vectors = |f: &Foam| -> Vec<Vec2> {
-            let cs = &f.contacts;
+            let cs = f.contacts();
             (0..cs.len())
                 .map(|c| bx.displacement(f.positions()[cs.i[c] as usize], f.positions()[cs.j[c] as usize], cs.shift[c]))
                 .collect()
@@ -350,11 +350,13 @@ proptest! {
             .map(|_| IVec2::new(rand::Rng::random_range(&mut rng, -5..=5), rand::Rng::random_range(&mut rng, -5..=5)))
             .collect();
         let moved: Vec<Vec2> = foam.positions().iter().zip(&k).map(|(p, k)| *p + bx.shift_vector(*k)).collect();
-        for c in 0..foam.contacts.len() {
-            let (i, j) = (foam.contacts.i[c] as usize, foam.contacts.j[c] as usize);
-            foam.contacts.shift[c] += k[i] - k[j];
+        let mut cs = foam.contacts().clone();
+        for c in 0..cs.len() {
+            let (i, j) = (cs.i[c] as usize, cs.j[c] as usize);
+            cs.shift[c] += k[i] - k[j];
         }
         foam.set_positions(&moved);
+        let mut foam = Foam::with_contacts(bx, foam.bubbles().clone(), cs).expect("same sizes");
         foam.wrap_positions();
         for (b, p) in foam.positions().iter().enumerate() {
             prop_assert!(p.x >= 0.0 && p.x < bx.lx() && p.y >= 0.0 && p.y < bx.ly(), "bubble {} at {:?}", b, p);
@@ -363,7 +365,7 @@ proptest! {
         prop_assert_eq!(before.len(), after.len());
         for (c, (u, v)) in before.iter().zip(&after).enumerate() {
             prop_assert!((*u - *v).length() < 1e-9, "contact {}: {:?} became {:?}", c, u, v);
-            prop_assert!((foam.contacts.distance[c] - u.length()).abs() < 1e-9);
+            prop_assert!((foam.contacts().distance[c] - u.length()).abs() < 1e-9);
         }
         prop_assert!((energy_per_bubble(&foam) - energy).abs() <= 1e-12 * energy.abs().max(1e-12));
         let eq = check(&foam);

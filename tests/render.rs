@@ -63,14 +63,14 @@ fn write_out(name: &str, text: &str) {
 #[test]
 fn foam_picture_of_a_relaxed_foam_is_well_formed() {
     let foam = relaxed_foam();
-    assert!(foam.contacts.len() > 20, "the test foam should be jammed");
+    assert!(foam.contacts().len() > 20, "the test foam should be jammed");
     let svg = foam_svg(foam, &FoamPictureOptions::default());
     assert_well_formed(&svg);
     assert!(svg.contains("clipPath"));
     assert!(svg.contains("N = 30"));
     assert!(svg.contains("φ = 0.1400"));
     // One line per contact at least; more where a contact crosses an edge.
-    assert!(count(&svg, "data-contact=") >= foam.contacts.len());
+    assert!(count(&svg, "data-contact=") >= foam.contacts().len());
     write_out("foam.svg", &svg);
     write_out("foam.csv", &foam_picture_csv(foam));
     write_out("contacts.csv", &contact_network_csv(foam));
@@ -193,7 +193,8 @@ fn histogram_is_a_normalised_density() {
     assert!((integral - 1.0).abs() < 1e-12);
 
     // The distribution of the relaxed foam's contact forces draws as points.
-    let forces = &relaxed_foam().contacts.force;
+    let foam = relaxed_foam();
+    let forces = &foam.contacts().force;
     let plot = Plot {
         title: "Contact forces".into(),
         x_label: "f / ⟨f⟩".into(),
@@ -312,8 +313,8 @@ fn foam_csv_has_one_row_per_bubble() {
         assert!(f[4].parse::<f64>().unwrap().is_finite());
         total_contacts += f[5].parse::<usize>().unwrap();
     }
-    assert_eq!(total_contacts, 2 * foam.contacts.len());
+    assert_eq!(total_contacts, 2 * foam.contacts().len());
     let net = contact_network_csv(foam);
     assert!(net.starts_with("contact,i,j,shift_x,shift_y,force,"));
-    assert_eq!(net.lines().count(), 1 + foam.contacts.len());
+    assert_eq!(net.lines().count(), 1 + foam.contacts().len());
 }

@@ -38,7 +38,7 @@ pub fn check_loaded(loaded: &Loaded) {
             2.0 * r
         );
     }
-    let cs = &foam.contacts;
+    let cs = foam.contacts();
     for c in 0..cs.len() {
         assert!((cs.i[c] as usize) < foam.len() && (cs.j[c] as usize) < foam.len());
         assert_ne!(cs.i[c], cs.j[c]);

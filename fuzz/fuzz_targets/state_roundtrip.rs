@@ -13,7 +13,7 @@ mod common;
 
 /// Contacts as (i < j, shift, force, x of i, x of j) bit patterns, sorted.
 fn contacts(f: &Foam) -> Vec<(u32, u32, i64, i64, u64, u64, u64)> {
-    let cs = &f.contacts;
+    let cs = f.contacts();
     let mut v: Vec<_> = (0..cs.len())
         .map(|c| {
             let (i, j, s) = (cs.i[c], cs.j[c], cs.shift[c]);

@@ -371,18 +371,7 @@ fn shard(s: &str) -> Result<Shard, String> {
     Ok(Shard { index: i, count: n })
 }
 
-/// A shard of an ensemble: the members k with k % count == index.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Shard {
-    pub index: usize,
-    pub count: usize,
-}
-
-impl Shard {
-    pub fn contains(&self, k: usize) -> bool {
-        k % self.count == self.index
-    }
-}
+pub use mwfoam::study::Shard;
 
 /// A non-negative finite number.
 fn non_negative(s: &str) -> Result<f64, String> {

@@ -1,14 +1,14 @@
 //! `mwfoam demo`: the README's main job. A small ensemble (`mwfoam ensemble` with the paper's
 //! protocol), its analysis (`mwfoam analyse`) and a report comparing with the paper.
 
-use crate::analyse::{self, PAPER_DZ_EXPONENT, PAPER_EPS_EXPONENT, PAPER_PACKING};
-use crate::cli::{AnalysisArgs, DemoArgs};
-use crate::ensemble::{run_ensemble, summary_line, EnsembleRequest, EnsembleSettings};
-use crate::merge;
-use crate::sweep::write_json;
+use crate::cli::DemoArgs;
+use crate::ensemble::{run_members, summary_line};
 use crate::util::{command_line, ensure_dir, CliError, Stop};
 use mwfoam::io;
+use mwfoam::reference::{PAPER_DZ_EXPONENT, PAPER_EPS_EXPONENT, PAPER_PACKING};
 use mwfoam::solver::SolverParams;
+use mwfoam::study::files::write_json;
+use mwfoam::study::{self, AnalysisSettings, EnsembleRequest, EnsembleSettings};
 use std::fmt::Write as _;
 use std::time::Instant;
 
@@ -36,7 +36,7 @@ pub fn run(a: &DemoArgs) -> Result<(), CliError> {
     };
     let st = EnsembleSettings::new(&req)?;
     ensure_dir(&a.output)?;
-    let analysis = AnalysisArgs::default();
+    let analysis = AnalysisSettings::default();
     write_json(
         &a.output.join("demo.json"),
         &serde_json::json!({
@@ -53,10 +53,10 @@ pub fn run(a: &DemoArgs) -> Result<(), CliError> {
         }),
     )?;
     let stop = Stop::install(None)?;
-    let summary = run_ensemble(&st, None, a.threads, &a.output, &stop)?;
+    let summary = run_members(&st, None, a.threads, &a.output, &stop)?;
     eprintln!("demo: ensemble: {}", summary_line(&summary));
-    let data = merge::load(std::slice::from_ref(&a.output), false)?;
-    let o = analyse::write_analysis(&data, &analysis, &a.output)?;
+    let data = study::load(std::slice::from_ref(&a.output), false)?;
+    let o = study::write_analysis(&data, &analysis, &a.output)?;
     let wall = t.elapsed().as_secs_f64();
     let mut s = String::new();
     let _ = writeln!(s, "# mwfoam demo\n");
@@ -101,7 +101,7 @@ pub fn run(a: &DemoArgs) -> Result<(), CliError> {
     io::write_atomic(&a.output.join("report.md"), s.as_bytes())?;
     eprintln!(
         "demo: done in {wall:.1} s; {} → {}",
-        analyse::summary_line(&o),
+        o.summary_line(),
         a.output.join("report.md").display()
     );
     Ok(())

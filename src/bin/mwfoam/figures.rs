@@ -1,6 +1,5 @@
 //! `mwfoam hexagonal` (Figure 6a), `mwfoam two-bubble` (Figure 3) and `mwfoam render`.
 
-use crate::analyse::write_plot;
 use crate::cli::{HexagonalArgs, RenderArgs, TwoBubbleArgs};
 use crate::sweep::{read_input, solver_params, Input};
 use crate::util::{ensure_dir, thread_pool, CliError};
@@ -9,59 +8,15 @@ use mwfoam::generate::hexagonal;
 use mwfoam::io::{self, fmt_real, CsvTable};
 use mwfoam::jamming::log_spaced;
 use mwfoam::morse_witten::two_bubble_separation_change;
+use mwfoam::reference::{eq20, hexagonal_energy, hexagonal_force, hexagonal_wet_limit, princen};
 use mwfoam::render::{self, FoamPictureOptions, Plot, Series, Style};
 use mwfoam::solver::relax;
+use mwfoam::study::report::write_plot;
 use mwfoam::two_bubble::{two_bubble_table, MAX_FORCE};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
-
-// ---------------------------------------------------------------------------------------
-// The hexagonal foam (physics notes, Reference 2).
-// ---------------------------------------------------------------------------------------
-
-/// φh = π/(2√3), the packing fraction of touching disks on a triangular lattice.
-pub const PHI_H: f64 = PI / (2.0 * 1.732_050_807_568_877_2);
-
-/// The wet limit φc = 1 − φh of the hexagonal foam (liquid fraction).
-pub fn hexagonal_wet_limit() -> f64 {
-    1.0 - PHI_H
-}
-
-/// k = (6 − √3π)/(2π) of x/R = k f − f²/8.
-fn k_hex() -> f64 {
-    (6.0 - 3f64.sqrt() * PI) / (2.0 * PI)
-}
-
-/// The geometric deformation x/R = 1 − sqrt(φh/(φh + Δφ)).
-pub fn hexagonal_x(dphi: f64) -> f64 {
-    1.0 - (PHI_H / (PHI_H + dphi)).sqrt()
-}
-
-/// The analytic Morse–Witten force of the hexagonal foam (NaN past the validity limit).
-pub fn hexagonal_force(dphi: f64) -> f64 {
-    let k = k_hex();
-    4.0 * (k - (k * k - hexagonal_x(dphi) / 2.0).sqrt())
-}
-
-/// The analytic Morse–Witten ε = (3/2π)(x/R) f.
-pub fn hexagonal_energy(dphi: f64) -> f64 {
-    3.0 / (2.0 * PI) * hexagonal_x(dphi) * hexagonal_force(dphi)
-}
-
-/// Princen's exact ε at liquid fraction φ.
-pub fn princen(phi: f64) -> f64 {
-    let s3 = 3f64.sqrt();
-    let c = 2.0 * s3 - PI;
-    let u = (2.0 * s3 * phi / c).sqrt();
-    (4.0 * s3 - 2.0 * c * u) / (2.0 * (PI * (2.0 * s3 - c * u * u)).sqrt()) - 1.0
-}
-
-/// The paper's eq. (20): ε = (3/√(2π) · Δφ/(Δφ + φh))².
-pub fn eq20(dphi: f64) -> f64 {
-    (3.0 / (2.0 * PI).sqrt() * dphi / (dphi + PHI_H)).powi(2)
-}
 
 struct HexRow {
     dphi: f64,
@@ -108,7 +63,7 @@ pub fn run_hexagonal(a: &HexagonalArgs) -> Result<(), CliError> {
         foam.set_liquid_fraction(phi)
             .map_err(|e| CliError::Input(format!("Δφ = {dphi}: {e}")))?;
         let r = pool.install(|| relax(&mut foam, &params));
-        let f = &foam.contacts.force;
+        let f = &foam.contacts().force;
         let (f_mean, f_spread) = if f.is_empty() {
             (0.0, 0.0)
         } else {
@@ -125,7 +80,7 @@ pub fn run_hexagonal(a: &HexagonalArgs) -> Result<(), CliError> {
             f_mean,
             f_spread,
             eps: energy_per_bubble(&foam),
-            contacts: foam.contacts.len(),
+            contacts: foam.contacts().len(),
             iterations: r.iterations,
         });
     }
@@ -515,35 +470,11 @@ pub fn run_render(a: &RenderArgs) -> Result<(), CliError> {
     eprintln!(
         "render: {} bubbles, {} contacts, φ = {:.4} → {} (+ {}, {})",
         foam.len(),
-        foam.contacts.len(),
+        foam.contacts().len(),
         foam.liquid_fraction(),
         a.output.display(),
         csv.display(),
         contacts.display()
     );
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn analytic_hexagonal_curves_reproduce_reference_2() {
-        // (Δφ, f, ε Morse–Witten, ε Princen, ε eq. 20) of the physics notes.
-        let reference = [
-            (0.001, 0.006251, 1.644207e-06, 1.639469e-06, 1.737748e-06),
-            (0.010, 0.068009, 1.775589e-04, 1.707515e-04, 1.703802e-04),
-            (0.020, 0.156410, 8.100918e-04, 7.181254e-04, 6.668945e-04),
-        ];
-        let phi_c = hexagonal_wet_limit();
-        assert!((phi_c - 0.0931003).abs() < 1e-7);
-        for (d, f, emw, ep, e20) in reference {
-            assert!((hexagonal_force(d) - f).abs() < 1e-6);
-            assert!(((hexagonal_energy(d) - emw) / emw).abs() < 1e-5);
-            assert!(((princen(phi_c - d) - ep) / ep).abs() < 1e-5);
-            assert!(((eq20(d) - e20) / e20).abs() < 1e-5);
-        }
-        assert!(hexagonal_force(0.03).is_nan());
-    }
 }

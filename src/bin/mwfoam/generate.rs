@@ -3,14 +3,12 @@
 
 use crate::cli::GenerateArgs;
 use crate::util::{command_line, CliError, Stop, Watch};
-use mwfoam::foam::Foam;
 use mwfoam::generate::{
     jammed_packing, random_unjammed_in, soft_disk_packing_observed, GenerateError, JammingProtocol,
     PACKING_FORCE_TOLERANCE,
 };
-use mwfoam::io::{self, fmt_real, StateRecord};
-use mwfoam::solver::SolverParams;
-use std::path::Path;
+use mwfoam::io::fmt_real;
+use mwfoam::study::files::write_generated;
 use std::time::Instant;
 
 pub fn run(a: &GenerateArgs) -> Result<(), CliError> {
@@ -39,7 +37,14 @@ pub fn run(a: &GenerateArgs) -> Result<(), CliError> {
             a.n, a.polydispersity, a.aspect, a.seed
         ))
     })?;
-    write_configuration(&a.output, &foam, a.seed, a.polydispersity, command_line())?;
+    write_generated(
+        &a.output,
+        &foam,
+        a.seed,
+        a.polydispersity,
+        command_line(),
+        vec![("generator", "random_unjammed".to_string())],
+    )?;
     let bx = foam.periodic_box();
     let b = foam.bubbles();
     eprintln!(
@@ -80,7 +85,7 @@ fn run_jammed(a: &GenerateArgs) -> Result<(), CliError> {
         ("soft_disk_contacts", s.contacts.to_string()),
         ("soft_disk_rattlers", s.rattlers.to_string()),
     ];
-    write_configuration_as(
+    write_generated(
         &a.output,
         &j.foam,
         a.seed,
@@ -156,7 +161,7 @@ fn run_packed(a: &GenerateArgs, phi: f64) -> Result<(), CliError> {
         ("soft_disk_rattlers", p.rattlers.to_string()),
         ("soft_disk_max_overlap", fmt_real(p.max_overlap)),
     ];
-    write_configuration_as(
+    write_generated(
         &a.output,
         &p.foam,
         a.seed,
@@ -186,56 +191,5 @@ fn run_packed(a: &GenerateArgs, phi: f64) -> Result<(), CliError> {
         a.seed,
         a.output.display()
     );
-    Ok(())
-}
-
-/// Write a generated foam: a JSON state for `.json`, extended XYZ otherwise, recording the
-/// generator, its settings, the seed and `command` (the command line that made it).
-pub fn write_configuration(
-    path: &Path,
-    foam: &Foam,
-    seed: u64,
-    target_cv: f64,
-    command: String,
-) -> Result<(), CliError> {
-    let extra = vec![("generator", "random_unjammed".to_string())];
-    write_configuration_as(path, foam, seed, target_cv, command, extra)
-}
-
-/// [`write_configuration`] with the generator's own comment fields `extra` (XYZ only; a
-/// JSON state records the seed and the command, and the box gives φ).
-fn write_configuration_as(
-    path: &Path,
-    foam: &Foam,
-    seed: u64,
-    target_cv: f64,
-    command: String,
-    mut extra: Vec<(&str, String)>,
-) -> Result<(), CliError> {
-    let is_json = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("json"));
-    if is_json {
-        let rec = StateRecord::new(
-            foam,
-            None,
-            &SolverParams::default(),
-            Some(seed),
-            Some(command),
-        );
-        io::write_state(path, &rec)?;
-    } else {
-        let b = foam.bubbles();
-        extra.extend([
-            ("radius_distribution", "lognormal".to_string()),
-            ("polydispersity_target", fmt_real(target_cv)),
-            ("polydispersity_cv", fmt_real(b.polydispersity_cv())),
-            ("polydispersity_paper", fmt_real(b.polydispersity_paper())),
-            ("seed", seed.to_string()),
-            ("command", command),
-        ]);
-        io::write_xyz(path, foam, &extra)?;
-    }
     Ok(())
 }

@@ -1,11 +1,14 @@
-//! Errors, the recorded command line, clean stops (signals, wall-time limit), progress lines
-//! of long relaxations, thread pools, settings comparison and small file helpers.
+//! Errors, the recorded command line, clean stops (signals and the wall-time limit wired to
+//! the library's stop token), progress lines of long relaxations, thread pools and small file
+//! helpers.
 
 use mwfoam::io::IoError;
 use mwfoam::solver::{Control, Progress, SolverParams};
+pub use mwfoam::study::StopCause;
+use mwfoam::study::{self, StudyError};
 use std::fmt;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -31,79 +34,31 @@ impl CliError {
     }
 }
 
-/// Exit code of a run stopped by SIGINT (128 + 2, as a shell reports a process killed by it).
-pub const EXIT_SIGINT: u8 = 130;
-/// Exit code of a run stopped by SIGTERM (128 + 15).
-pub const EXIT_SIGTERM: u8 = 143;
-/// Exit code of a run stopped by `--max-walltime` (as `timeout(1)` exits).
-pub const EXIT_WALLTIME: u8 = 124;
-
-/// Why a run stopped before its end.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum StopCause {
-    /// SIGINT (Ctrl-C).
-    Interrupt,
-    /// SIGTERM (`kill`, a batch system ending the job).
-    Terminate,
-    /// The `--max-walltime` limit was reached.
-    Walltime(Duration),
-}
-
-impl StopCause {
-    pub fn exit_code(&self) -> u8 {
-        match self {
-            StopCause::Interrupt => EXIT_SIGINT,
-            StopCause::Terminate => EXIT_SIGTERM,
-            StopCause::Walltime(_) => EXIT_WALLTIME,
-        }
-    }
-}
-
-impl fmt::Display for StopCause {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            StopCause::Interrupt => f.write_str("stopped by SIGINT"),
-            StopCause::Terminate => f.write_str("stopped by SIGTERM"),
-            StopCause::Walltime(d) => write!(
-                f,
-                "stopped at the --max-walltime limit of {}",
-                fmt_duration(*d)
-            ),
-        }
-    }
-}
-
-/// When to stop starting new work: after SIGINT or SIGTERM, or past a wall-time limit.
+/// When to stop starting new work: after SIGINT or SIGTERM, or past a wall-time limit: the
+/// library's stop token ([`mwfoam::study::Stop`]) with the signals wired to it.
 ///
-/// [`Stop::install`] registers handlers for SIGINT and SIGTERM: the first signal only sets a
-/// flag that the loops of `sweep` and `ensemble` poll before every step, so the step (and
-/// the atomic writes) in progress finish; a second signal ends the process at once with the
-/// same exit code (files already written stay whole, as every file is written atomically).
+/// [`Stop::install`] registers handlers for SIGINT and SIGTERM: the first signal only fires
+/// the token, which the loops of `sweep` and `ensemble` poll before every step, so the step
+/// (and the atomic writes) in progress finish; a second signal ends the process at once with
+/// the same exit code (files already written stay whole, as every file is written atomically).
 #[derive(Debug, Clone)]
 pub struct Stop {
-    /// The signal number received (0: none).
-    signal: Arc<AtomicUsize>,
-    deadline: Option<(Instant, Duration)>,
+    token: study::Stop,
 }
 
 impl Stop {
-    /// Never stops (no handlers, no limit).
-    pub fn never() -> Self {
-        Self {
-            signal: Arc::new(AtomicUsize::new(0)),
-            deadline: None,
-        }
-    }
-
     /// Watch SIGINT and SIGTERM, and the wall-time `limit` from now (if any).
     pub fn install(limit: Option<Duration>) -> Result<Self, CliError> {
         use signal_hook::consts::{SIGINT, SIGTERM};
         let stop = Self {
-            deadline: limit.map(|d| (Instant::now(), d)),
-            ..Self::never()
+            token: limit.map_or_else(study::Stop::new, study::Stop::with_walltime),
         };
         let armed = Arc::new(AtomicBool::new(false));
-        for sig in [SIGINT, SIGTERM] {
+        for (sig, cause) in [
+            (SIGINT, StopCause::Interrupt),
+            (SIGTERM, StopCause::Terminate),
+        ] {
+            let (flag, value) = stop.token.handler_flag(cause).expect("a signal's cause");
             // Order matters: the shutdown action runs first, so only a second signal exits.
             let registered = signal_hook::flag::register_conditional_shutdown(
                 sig,
@@ -111,9 +66,7 @@ impl Stop {
                 Arc::clone(&armed),
             )
             .and_then(|_| signal_hook::flag::register(sig, Arc::clone(&armed)))
-            .and_then(|_| {
-                signal_hook::flag::register_usize(sig, Arc::clone(&stop.signal), sig as usize)
-            });
+            .and_then(|_| signal_hook::flag::register_usize(sig, flag, value));
             registered.map_err(|e| {
                 CliError::Input(format!("cannot install the handler of signal {sig}: {e}"))
             })?;
@@ -123,15 +76,12 @@ impl Stop {
 
     /// Why the run must stop now, if it must.
     pub fn cause(&self) -> Option<StopCause> {
-        match self.signal.load(Ordering::SeqCst) {
-            0 => {}
-            s if s == signal_hook::consts::SIGTERM as usize => return Some(StopCause::Terminate),
-            _ => return Some(StopCause::Interrupt),
-        }
-        match self.deadline {
-            Some((start, limit)) if start.elapsed() >= limit => Some(StopCause::Walltime(limit)),
-            _ => None,
-        }
+        self.token.cause()
+    }
+
+    /// The library's token, for the study functions.
+    pub fn token(&self) -> &study::Stop {
+        &self.token
     }
 }
 
@@ -173,27 +123,6 @@ pub fn parse_duration(s: &str) -> Result<Duration, String> {
     Duration::try_from_secs_f64(total).map_err(|_| bad())
 }
 
-/// A duration as people write it: `90 s`, `30 min`, `2 h 15 min`.
-pub fn fmt_duration(d: Duration) -> String {
-    let s = d.as_secs_f64();
-    if s < 60.0 {
-        return format!("{} s", (s * 1000.0).round() / 1000.0);
-    }
-    let whole = d.as_secs();
-    let (h, m, sec) = (whole / 3600, (whole % 3600) / 60, whole % 60);
-    let mut parts = Vec::new();
-    if h > 0 {
-        parts.push(format!("{h} h"));
-    }
-    if m > 0 {
-        parts.push(format!("{m} min"));
-    }
-    if sec > 0 {
-        parts.push(format!("{sec} s"));
-    }
-    parts.join(" ")
-}
-
 impl CliError {
     /// An input error prefixed with the file it concerns (other errors name their file).
     pub fn in_file(self, path: &Path) -> Self {
@@ -218,6 +147,19 @@ impl fmt::Display for CliError {
 impl From<IoError> for CliError {
     fn from(e: IoError) -> Self {
         CliError::Io(e)
+    }
+}
+
+impl From<StudyError> for CliError {
+    fn from(e: StudyError) -> Self {
+        match e {
+            StudyError::Io(e) => CliError::Io(e),
+            StudyError::Invalid(s) => CliError::Input(s),
+            StudyError::Stopped(cause) => CliError::Stopped {
+                cause,
+                message: String::new(),
+            },
+        }
     }
 }
 
@@ -266,66 +208,6 @@ pub fn reproducible_command_line() -> String {
 
 /// Options that change how a run is carried out but not what it computes.
 const RUN_OPTIONS: [&str; 2] = ["--threads", "--max-walltime"];
-
-/// The 64-bit FNV-1a hash of `bytes` (a fingerprint of an input file, not a security hash).
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
-
-/// The first key (in sorted order, recursing into objects) where two settings differ, as
-/// "key = a vs b".
-pub fn first_difference(a: &serde_json::Value, b: &serde_json::Value) -> Option<String> {
-    use serde_json::Value;
-    match (a, b) {
-        (Value::Object(x), Value::Object(y)) => {
-            let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
-            keys.sort();
-            keys.dedup();
-            for k in keys {
-                match (x.get(k), y.get(k)) {
-                    (Some(u), Some(v)) => {
-                        if let Some(d) = first_difference(u, v) {
-                            return Some(if d.starts_with('=') {
-                                format!("{k} {d}")
-                            } else {
-                                format!("{k}.{d}")
-                            });
-                        }
-                    }
-                    (u, v) => return Some(format!("{k} = {} vs {}", short(u), short(v))),
-                }
-            }
-            None
-        }
-        _ if a == b => None,
-        _ => Some(format!("= {} vs {}", short(Some(a)), short(Some(b)))),
-    }
-}
-
-fn short(v: Option<&serde_json::Value>) -> String {
-    match v {
-        None => "(absent)".into(),
-        Some(v) => {
-            let s = v.to_string();
-            if s.chars().count() > 60 {
-                format!("{}…", s.chars().take(60).collect::<String>())
-            } else {
-                s
-            }
-        }
-    }
-}
-
-/// The refusal to resume into `dir`, which holds a `what` made with other settings.
-pub fn different_settings(dir: &Path, what: &str, difference: &str) -> CliError {
-    CliError::Input(format!(
-        "{}: already holds {what} made with different settings ({difference}, there vs now); \
-         use another -o DIR, or the same settings to resume",
-        dir.display()
-    ))
-}
 
 /// The sentence a run stopped by `cause` ends with: how to carry on.
 pub fn resume_hint(cause: StopCause) -> String {
@@ -456,130 +338,9 @@ pub fn print_warnings(warnings: &[String]) {
     }
 }
 
-/// A CSV table read back: header and rows of fields (RFC 4180 quoting, as
-/// `mwfoam::io::csv_row` writes it; `#` comment lines before the header are skipped).
-#[derive(Debug, Clone, PartialEq)]
-pub struct CsvText {
-    pub header: Vec<String>,
-    pub rows: Vec<Vec<String>>,
-}
-
-impl CsvText {
-    /// The index of column `name`.
-    pub fn column(&self, name: &str) -> Option<usize> {
-        self.header.iter().position(|h| h == name)
-    }
-}
-
-/// Parse CSV text; `what` names the file in errors.
-pub fn parse_csv(text: &str, what: &str) -> Result<CsvText, CliError> {
-    let mut records: Vec<Vec<String>> = Vec::new();
-    let mut field = String::new();
-    let mut record: Vec<String> = Vec::new();
-    let mut quoted = false;
-    let mut line = 1;
-    let mut chars = text.chars().peekable();
-    // Skip comment lines before the header.
-    while chars.peek() == Some(&'#') {
-        for c in chars.by_ref() {
-            if c == '\n' {
-                line += 1;
-                break;
-            }
-        }
-    }
-    while let Some(c) = chars.next() {
-        if quoted {
-            match c {
-                '"' if chars.peek() == Some(&'"') => {
-                    chars.next();
-                    field.push('"');
-                }
-                '"' => quoted = false,
-                '\n' => {
-                    line += 1;
-                    field.push(c);
-                }
-                _ => field.push(c),
-            }
-            continue;
-        }
-        match c {
-            '"' if field.is_empty() => quoted = true,
-            ',' => record.push(std::mem::take(&mut field)),
-            '\r' => {}
-            '\n' => {
-                record.push(std::mem::take(&mut field));
-                records.push(std::mem::take(&mut record));
-                line += 1;
-            }
-            _ => field.push(c),
-        }
-    }
-    if quoted {
-        return Err(CliError::Input(format!(
-            "{what}: unterminated quoted field at line {line}"
-        )));
-    }
-    if !field.is_empty() || !record.is_empty() {
-        record.push(field);
-        records.push(record);
-    }
-    let mut it = records.into_iter();
-    let header = it
-        .next()
-        .ok_or_else(|| CliError::Input(format!("{what}: empty CSV file (no header)")))?;
-    let rows: Vec<Vec<String>> = it.collect();
-    for (k, r) in rows.iter().enumerate() {
-        if r.len() != header.len() {
-            return Err(CliError::Input(format!(
-                "{what}: row {} has {} fields, the header {}",
-                k + 1,
-                r.len(),
-                header.len()
-            )));
-        }
-    }
-    Ok(CsvText { header, rows })
-}
-
-/// Read and parse a CSV file.
-pub fn read_csv(path: &Path) -> Result<CsvText, CliError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| CliError::Input(format!("{}: cannot read: {e}", path.display())))?;
-    parse_csv(&text, &path.display().to_string())
-}
-
-/// Read and parse a JSON file.
-pub fn read_json(path: &Path) -> Result<serde_json::Value, CliError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| CliError::Input(format!("{}: cannot read: {e}", path.display())))?;
-    serde_json::from_str(&text)
-        .map_err(|e| CliError::Input(format!("{}: not valid JSON: {e}", path.display())))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn csv_round_trips_quoted_fields() {
-        let rows = [
-            vec!["a".to_string(), "b, c".to_string(), "say \"x\"".to_string()],
-            vec!["1".to_string(), String::new(), "2".to_string()],
-        ];
-        let mut t = mwfoam::io::CsvTable::new(&["h1", "h2", "h3"]);
-        t.comments.push("settings".into());
-        for r in &rows {
-            t.push(r);
-        }
-        let back = parse_csv(&t.to_csv(), "test").unwrap();
-        assert_eq!(back.header, vec!["h1", "h2", "h3"]);
-        assert_eq!(back.rows, rows.to_vec());
-        assert_eq!(back.column("h2"), Some(1));
-        assert!(parse_csv("a,b\n1\n", "t").is_err());
-        assert!(parse_csv("", "t").is_err());
-    }
 
     #[test]
     fn durations_read_with_and_without_units() {
@@ -596,43 +357,19 @@ mod tests {
         for bad in ["", "x", "-5", "5 parsecs", "1h30", "inf", "1e3"] {
             assert!(parse_duration(bad).is_err(), "{bad:?} was accepted");
         }
-        assert_eq!(fmt_duration(Duration::from_secs(90)), "1 min 30 s");
-        assert_eq!(fmt_duration(Duration::from_secs(7200)), "2 h");
-        assert_eq!(fmt_duration(Duration::from_millis(1500)), "1.5 s");
     }
 
     #[test]
-    fn fnv1a64_matches_the_reference_values() {
-        assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
-        assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
-        assert_eq!(fnv1a64(b"foobar"), 0x8594_4171_f739_67e8);
-    }
-
-    #[test]
-    fn first_difference_names_the_key() {
-        let a = serde_json::json!({"n": 1, "p": {"x": 1.0, "y": 2}, "z": [1, 2]});
-        let b = serde_json::json!({"n": 1, "p": {"x": 1.5, "y": 2}, "z": [1, 2]});
-        assert_eq!(first_difference(&a, &a), None);
-        assert_eq!(first_difference(&a, &b).unwrap(), "p.x = 1.0 vs 1.5");
-        let c = serde_json::json!({"n": 2});
-        assert!(first_difference(&a, &c).unwrap().starts_with("n = 1 vs 2"));
-    }
-
-    #[test]
-    fn a_stop_without_signal_or_limit_never_fires_and_a_zero_limit_fires_at_once() {
-        assert_eq!(Stop::never().cause(), None);
+    fn a_stop_without_signal_or_limit_never_fires_and_its_token_is_shared() {
         let s = Stop {
-            deadline: Some((Instant::now(), Duration::ZERO)),
-            ..Stop::never()
+            token: study::Stop::new(),
         };
-        assert_eq!(s.cause(), Some(StopCause::Walltime(Duration::ZERO)));
-        assert_eq!(s.cause().unwrap().exit_code(), EXIT_WALLTIME);
-        let s = Stop::never();
-        s.signal
-            .store(signal_hook::consts::SIGTERM as usize, Ordering::SeqCst);
+        assert_eq!(s.cause(), None);
+        s.clone().token().terminate();
         assert_eq!(s.cause(), Some(StopCause::Terminate));
-        s.signal
-            .store(signal_hook::consts::SIGINT as usize, Ordering::SeqCst);
-        assert_eq!(s.cause(), Some(StopCause::Interrupt));
+        assert_eq!(
+            s.cause().unwrap().exit_code(),
+            mwfoam::study::stop::EXIT_SIGTERM
+        );
     }
 }
