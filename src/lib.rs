@@ -9,6 +9,33 @@
 //! Data flow of one solve: positions + [`space::PeriodicBox`] → [`grid`] candidate pairs
 //! → [`contacts::ContactStore`] → force solve (eq. 10) → net forces (eq. 13) → moved
 //! centres → [`equilibrium`] check of conditions (A)–(D).
+//!
+//! # Quick start
+//!
+//! Generate a random foam, relax it at a liquid fraction, read what it became, write it:
+//!
+//! ```
+//! use mwfoam::{coordination, energy_per_bubble, random_unjammed, relax, SolverParams};
+//!
+//! // 30 bubbles, polydispersity (CV of R) 0.2, generated unjammed at φ = 0.25, seed 1.
+//! let mut foam = random_unjammed(30, 0.2, 0.25, 1)?;
+//! foam.set_liquid_fraction(0.15)?;
+//! let report = relax(&mut foam, &SolverParams::default());
+//! assert!(report.converged, "{}", report.stop);
+//! let z = coordination(&foam).z;
+//! let largest_net_force = foam.net_forces().iter().map(|f| f.length()).fold(0.0, f64::max);
+//! assert!(largest_net_force <= 1e-4);
+//! println!("ε = {:e}, Z = {z}, {} contacts", energy_per_bubble(&foam), foam.contacts().len());
+//! let path = std::env::temp_dir().join("mwfoam-quickstart.xyz");
+//! mwfoam::write_xyz(&path, &foam, &[])?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! Past one relaxation, [`study`] runs sweeps of φ ([`run_sweep`]) and ensembles
+//! ([`run_ensemble`]) into directories, resumably, and analyses them; [`reference`] holds
+//! the paper's numbers and the analytic hexagonal foam to compare with.
+
+#![warn(missing_docs)]
 
 pub mod analysis;
 pub mod bubbles;
@@ -27,3 +54,13 @@ pub mod solver;
 pub mod space;
 pub mod study;
 pub mod two_bubble;
+
+pub use analysis::{coordination, energy_per_bubble, Coordination};
+pub use foam::{Foam, FoamError};
+pub use generate::{
+    hexagonal, jammed_packing, random_unjammed, random_unjammed_in, soft_disk_packing_in,
+    GenerateError,
+};
+pub use io::{read_input, read_state, read_xyz, write_state, write_xyz, IoError, StateRecord};
+pub use solver::{relax, relax_observed, Scheme, SolveReport, SolverParams, StopReason};
+pub use study::{load, merge, run_ensemble, run_sweep, write_analysis, Stop, StudyError};

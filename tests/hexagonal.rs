@@ -6,41 +6,10 @@ use mwfoam::analysis::energy_per_bubble;
 use mwfoam::foam::Foam;
 use mwfoam::generate::hexagonal;
 use mwfoam::math::Vec2;
+use mwfoam::reference::{hexagonal_force, hexagonal_wet_limit as phi_c, princen, HEXAGONAL_TABLE};
 use mwfoam::solver::{relax, SolverParams, StopReason};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::f64::consts::PI;
-
-const PHI_H: f64 = PI / (2.0 * 1.732_050_807_568_877_2);
-
-fn phi_c() -> f64 {
-    1.0 - PHI_H
-}
-
-/// Reference 2 of the physics notes: (Δφ, f, ε Morse–Witten, ε Princen).
-const REFERENCE: [(f64, f64, f64, f64); 6] = [
-    (0.001, 0.006251, 1.644207e-06, 1.639469e-06),
-    (0.002, 0.012606, 6.625696e-06, 6.586354e-06),
-    (0.005, 0.032351, 4.240482e-05, 4.171456e-05),
-    (0.010, 0.068009, 1.775589e-04, 1.707515e-04),
-    (0.015, 0.108405, 4.228123e-04, 3.936631e-04),
-    (0.020, 0.156410, 8.100918e-04, 7.181254e-04),
-];
-
-/// The analytic Morse–Witten force of the hexagonal foam at Δφ.
-fn analytic_force(dphi: f64) -> f64 {
-    let k = (6.0 - 3f64.sqrt() * PI) / (2.0 * PI);
-    let x = 1.0 - (PHI_H / (PHI_H + dphi)).sqrt();
-    4.0 * (k - (k * k - x / 2.0).sqrt())
-}
-
-/// Princen's exact excess energy at liquid fraction φ.
-fn princen(phi: f64) -> f64 {
-    let s3 = 3f64.sqrt();
-    let c = 2.0 * s3 - PI;
-    let u = (2.0 * s3 * phi / c).sqrt();
-    (4.0 * s3 - 2.0 * c * u) / (2.0 * (PI * (2.0 * s3 - c * u * u)).sqrt()) - 1.0
-}
 
 fn tight() -> SolverParams {
     let mut p = SolverParams::default();
@@ -50,7 +19,7 @@ fn tight() -> SolverParams {
 }
 
 fn assert_analytic(foam: &Foam, dphi: f64, eps_mw: f64, label: &str) {
-    let f = analytic_force(dphi);
+    let f = hexagonal_force(dphi);
     assert_eq!(
         foam.contacts().len(),
         3 * foam.len(),
@@ -72,23 +41,20 @@ fn assert_analytic(foam: &Foam, dphi: f64, eps_mw: f64, label: &str) {
          Princen {:.6e} (table {:.6e})",
         foam.contacts().force[0],
         princen(phi_c() - dphi),
-        REFERENCE.iter().find(|r| r.0 == dphi).unwrap().3,
+        HEXAGONAL_TABLE
+            .iter()
+            .find(|r| r.dphi == dphi)
+            .unwrap()
+            .energy_princen,
     );
-}
-
-#[test]
-fn analytic_force_and_princen_formula_reproduce_the_reference_table() {
-    for &(dphi, f, _, eps_p) in &REFERENCE {
-        assert!((analytic_force(dphi) - f).abs() < 1e-6);
-        assert!(((princen(phi_c() - dphi) - eps_p) / eps_p).abs() < 1e-5);
-    }
 }
 
 #[test]
 fn stepped_down_from_the_wet_limit_matches_the_analytic_solution() {
     let mut foam = hexagonal(6, 6, phi_c()).unwrap();
     let params = tight();
-    for &(dphi, _, eps_mw, _) in &REFERENCE {
+    for r in &HEXAGONAL_TABLE {
+        let (dphi, eps_mw) = (r.dphi, r.energy_morse_witten);
         foam.set_liquid_fraction(phi_c() - dphi).unwrap();
         let report = relax(&mut foam, &params);
         assert!(report.converged, "Δφ = {dphi}: {}", report.stop);
@@ -101,7 +67,8 @@ fn stepped_down_from_the_wet_limit_matches_the_analytic_solution() {
 fn perturbed_lattice_relaxes_to_the_analytic_solution() {
     let params = tight();
     let mut rng = ChaCha8Rng::seed_from_u64(11);
-    for &(dphi, _, eps_mw, _) in &REFERENCE {
+    for r in &HEXAGONAL_TABLE {
+        let (dphi, eps_mw) = (r.dphi, r.energy_morse_witten);
         let mut foam = hexagonal(6, 6, phi_c() - dphi).unwrap();
         let moved: Vec<Vec2> = foam
             .positions()

@@ -3,8 +3,8 @@
 //!
 //! - [`Scheme::Fire`] (the default): the contact forces are the unknowns at fixed centres,
 //!   solved exactly as a complementarity problem ([`forces`]); the centres move by FIRE on the
-//!   net forces of eq. (13) ([`fire`]).
-//! - [`Scheme::Paper`]: the iteration of section 4 exactly as published ([`paper`]), kept as
+//!   net forces of eq. (13) (`solver/fire.rs`).
+//! - [`Scheme::Paper`]: the iteration of section 4 exactly as published (`solver/paper.rs`), kept as
 //!   the reference users compare with.
 //!
 //! Every solve returns a [`SolveReport`]: converged or not and why, iterations, the largest
@@ -12,10 +12,10 @@
 //! A solve never panics on bad physics and never leaves a non-finite value in the foam: on
 //! failure the foam holds the last good state.
 
-pub mod fire;
+mod fire;
 pub mod forces;
 mod newton;
-pub mod paper;
+mod paper;
 
 use crate::equilibrium::{EquilibriumCheck, Tolerances};
 use crate::foam::Foam;
