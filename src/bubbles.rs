@@ -16,14 +16,35 @@ pub struct Bubbles {
 /// Why a set of bubbles was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BadBubbles {
+    /// Not one radius per centre.
     #[error("{positions} positions but {radii} radii")]
-    LengthMismatch { positions: usize, radii: usize },
+    LengthMismatch {
+        /// Centres given.
+        positions: usize,
+        /// Radii given.
+        radii: usize,
+    },
+    /// Fewer than two bubbles.
     #[error("a foam needs at least 2 bubbles, got {0}")]
     TooFew(usize),
+    /// A radius that is not finite and positive.
     #[error("bubble {index}: radius {radius} is not finite and positive")]
-    BadRadius { index: usize, radius: Real },
+    BadRadius {
+        /// The bubble.
+        index: usize,
+        /// Its radius.
+        radius: Real,
+    },
+    /// A centre that is not finite.
     #[error("bubble {index}: position ({x}, {y}) is not finite")]
-    BadPosition { index: usize, x: Real, y: Real },
+    BadPosition {
+        /// The bubble.
+        index: usize,
+        /// Its centre's x.
+        x: Real,
+        /// Its centre's y.
+        y: Real,
+    },
 }
 
 impl Bubbles {
@@ -55,6 +76,7 @@ impl Bubbles {
         Ok(Self { positions, radii })
     }
 
+    /// Number of bubbles.
     pub fn len(&self) -> usize {
         self.radii.len()
     }
@@ -64,6 +86,7 @@ impl Bubbles {
         self.radii.is_empty()
     }
 
+    /// The centres.
     pub fn positions(&self) -> &[Vec2] {
         &self.positions
     }
@@ -73,10 +96,12 @@ impl Bubbles {
         &mut self.positions
     }
 
+    /// The radii (R0 units).
     pub fn radii(&self) -> &[Real] {
         &self.radii
     }
 
+    /// The largest radius.
     pub fn max_radius(&self) -> Real {
         self.radii.iter().copied().fold(0.0, Real::max)
     }

@@ -38,8 +38,11 @@ pub fn canonical_key(i: u32, j: u32, shift: IVec2) -> ContactKey {
 /// Contacts (or candidate pairs) of a foam.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ContactStore {
+    /// The first bubble of each contact.
     pub i: Vec<u32>,
+    /// The second bubble of each contact.
     pub j: Vec<u32>,
+    /// The image of bubble j that touches bubble i (box periods).
     pub shift: Vec<IVec2>,
     /// Unit vector from c_i towards the image of c_j.
     pub normal: Vec<Vec2>,
@@ -59,6 +62,7 @@ pub struct ContactStore {
 }
 
 impl ContactStore {
+    /// An empty store.
     pub fn new() -> Self {
         Self::default()
     }
@@ -78,10 +82,12 @@ impl ContactStore {
         }
     }
 
+    /// Number of contacts.
     pub fn len(&self) -> usize {
         self.i.len()
     }
 
+    /// Whether there is no contact.
     pub fn is_empty(&self) -> bool {
         self.i.is_empty()
     }
@@ -229,11 +235,13 @@ impl ContactStore {
         (self.offsets[b + 1] - self.offsets[b]) as usize
     }
 
+    /// The contact of slot `s` of the per-bubble view.
     #[inline]
     pub fn slot_contact(&self, s: usize) -> usize {
         self.slot_contact[s] as usize
     }
 
+    /// Which side (i or j) of its contact slot `s` is.
     #[inline]
     pub fn slot_side(&self, s: usize) -> Side {
         self.slot_side[s]

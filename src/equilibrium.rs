@@ -33,8 +33,11 @@ pub struct Tolerances {
     pub net_force: Real,
     /// Largest allowed net force relative to the mean contact force (0: not used).
     pub relative_net_force: Real,
+    /// Largest allowed residual of eqs. (10) and (11) (R0).
     pub deformation: Real,
+    /// Largest allowed eq. (17) overlap of a non-contacting pair (R0).
     pub overlap: Real,
+    /// Largest allowed negative contact force (γ).
     pub negative_force: Real,
 }
 
@@ -66,6 +69,7 @@ impl Default for Tolerances {
 /// A residual and where it is largest.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Worst {
+    /// The largest residual.
     pub value: Real,
     /// Bubble (for net force) or contact index (for contact conditions).
     pub at: Option<usize>,
@@ -83,6 +87,7 @@ impl Worst {
 /// A non-contacting pair whose profiles overlap (eq. 17).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Overlap {
+    /// The pair.
     pub pair: CandidatePair,
     /// x_ij of eq. (17) (> 0 is an overlap).
     pub value: Real,
@@ -149,6 +154,7 @@ impl EquilibriumCheck {
         None
     }
 
+    /// Whether every condition holds within `tol`.
     pub fn passes(&self, tol: &Tolerances) -> bool {
         self.failure(tol).is_none()
     }

@@ -23,19 +23,26 @@ pub struct Foam {
 /// Why a foam could not be built or changed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FoamError {
+    /// The box is not valid.
     #[error(transparent)]
     Box(#[from] BadBox),
+    /// The bubbles are not valid.
     #[error(transparent)]
     Bubbles(#[from] BadBubbles),
+    /// A bubble too large for the box.
     #[error(
         "bubble {index} has diameter {diameter} but the shorter box side is {side}: a bubble \
          must be smaller than half the box for the minimum-image convention to hold"
     )]
     BubbleTooLarge {
+        /// The bubble.
         index: usize,
+        /// Its diameter.
         diameter: Real,
+        /// The shorter box side.
         side: Real,
     },
+    /// A liquid fraction outside (0, 1).
     #[error("liquid fraction {0} is outside (0, 1)")]
     BadLiquidFraction(Real),
 }
@@ -76,26 +83,32 @@ impl Foam {
         &self.contacts
     }
 
+    /// The periodic box.
     pub fn periodic_box(&self) -> &PeriodicBox {
         &self.bx
     }
 
+    /// The bubbles (centres and radii).
     pub fn bubbles(&self) -> &Bubbles {
         &self.bubbles
     }
 
+    /// Number of bubbles.
     pub fn len(&self) -> usize {
         self.bubbles.len()
     }
 
+    /// Always false: a foam has at least two bubbles.
     pub fn is_empty(&self) -> bool {
         self.bubbles.is_empty()
     }
 
+    /// The centres.
     pub fn positions(&self) -> &[Vec2] {
         self.bubbles.positions()
     }
 
+    /// The radii.
     pub fn radii(&self) -> &[Real] {
         self.bubbles.radii()
     }

@@ -42,42 +42,66 @@ use std::f64::consts::PI;
 /// Why a configuration could not be generated.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GenerateError {
+    /// The foam could not be built.
     #[error(transparent)]
     Foam(#[from] FoamError),
+    /// A lattice that does not fill a periodic box.
     #[error("a hexagonal box needs at least 2 columns and an even number of rows ≥ 2, got {cols} × {rows}")]
-    BadLattice { cols: usize, rows: usize },
+    BadLattice {
+        /// Columns asked for.
+        cols: usize,
+        /// Rows asked for.
+        rows: usize,
+    },
+    /// A polydispersity outside [0, 1).
     #[error("polydispersity {0} is out of range: the coefficient of variation must lie in [0, 1)")]
     BadPolydispersity(Real),
+    /// No unjammed start at this φ: the largest overlap left.
     #[error("the soft-disk relaxation left an overlap of {0:.3e}: liquid fraction too low for an unjammed start")]
     Jammed(Real),
+    /// An aspect ratio outside [0.1, 10].
     #[error("box aspect ratio Lx/Ly = {0} is out of range: it must lie in [0.1, 10]")]
     BadAspect(Real),
+    /// Settings of the jamming protocol that cannot work.
     #[error("jamming protocol: {0}")]
     BadJammingProtocol(&'static str),
+    /// A soft-disk minimisation of the jamming protocol did not converge.
     #[error(
         "the soft-disk energy minimisation at packing fraction {packing:.8} did not converge in \
          {fire_steps} FIRE steps (energy per particle {energy_per_particle:.3e}, largest force \
          {max_force:.3e})"
     )]
     JammingStalled {
+        /// The packing fraction.
         packing: Real,
+        /// FIRE steps taken.
         fire_steps: usize,
+        /// The soft-disk energy per particle reached.
         energy_per_particle: Real,
+        /// The largest force reached.
         max_force: Real,
     },
+    /// The bisection on the packing fraction did not close.
     #[error(
         "the jamming bisection did not close in {steps} compression steps (packing fraction \
          {packing:.8}, step {step:.3e})"
     )]
     JammingBisection {
+        /// Compression steps taken.
         steps: usize,
+        /// The packing fraction reached.
         packing: Real,
+        /// The last step of the packing fraction.
         step: Real,
     },
+    /// The observer stopped the minimisation.
     #[error(
         "the soft-disk minimisation was stopped by its observer after {fire_steps} FIRE steps"
     )]
-    Interrupted { fire_steps: usize },
+    Interrupted {
+        /// FIRE steps taken.
+        fire_steps: usize,
+    },
 }
 
 /// The box aspect ratios Lx/Ly the generators accept.
@@ -374,6 +398,7 @@ pub struct JammedPacking {
     /// The barely jammed packing: its box gives φ_J (liquid fraction 1 − φ_J); the disks
     /// overlap by tiny amounts (V/N just above the energy threshold).
     pub foam: Foam,
+    /// What the protocol measured.
     pub stats: JammingStats,
 }
 

@@ -72,8 +72,11 @@ pub fn cell_order(bx: &PeriodicBox, positions: &[Vec2], side: Real) -> Vec<u32> 
 /// A pair that may interact: bubble `i` and the image `shift` of bubble `j`, `i < j`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct CandidatePair {
+    /// The first bubble.
     pub i: u32,
+    /// The second bubble (i < j).
     pub j: u32,
+    /// The image of bubble j (box periods).
     pub shift: IVec2,
 }
 
@@ -237,6 +240,7 @@ pub struct CellGrid {
 }
 
 impl CellGrid {
+    /// An empty grid (built by the first query).
     pub fn new() -> Self {
         Self::default()
     }

@@ -75,7 +75,9 @@ pub const FORCE_BINS: usize = 30;
 /// A least-squares straight line y = intercept + slope x with standard errors.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearFit {
+    /// The slope.
     pub slope: Real,
+    /// The intercept.
     pub intercept: Real,
     /// Standard error of the slope (NaN with only two points: no degree of freedom left).
     pub slope_err: Real,
@@ -134,16 +136,19 @@ pub fn linear_fit(points: &[(Real, Real)]) -> Option<LinearFit> {
 /// A power law y = prefactor × x^exponent fitted on log–log axes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PowerLawFit {
+    /// The exponent.
     pub exponent: Real,
     /// Standard error of the exponent (NaN with two points).
     pub exponent_err: Real,
+    /// The prefactor.
     pub prefactor: Real,
     /// Standard error of the prefactor, prefactor × se(ln prefactor) (NaN with two points).
     pub prefactor_err: Real,
     /// Points fitted.
     pub points: usize,
-    /// Smallest and largest x fitted.
+    /// Smallest x fitted.
     pub x_min: Real,
+    /// Largest x fitted.
     pub x_max: Real,
 }
 
@@ -216,13 +221,15 @@ pub fn log_spaced(lo: Real, hi: Real, n: usize) -> Vec<Real> {
 pub struct PhiCFit {
     /// Liquid fraction at which the fitted sqrt(ε) line reaches 0.
     pub phi_c: Real,
-    /// sqrt(ε) ≈ intercept + slope φ.
+    /// Slope of sqrt(ε) ≈ intercept + slope φ.
     pub slope: Real,
+    /// Intercept of that line.
     pub intercept: Real,
     /// Points the line went through (≤ [`FIT_POINTS`]).
     pub points: usize,
-    /// The largest and smallest φ of those points.
+    /// The largest φ of those points.
     pub phi_max: Real,
+    /// The smallest φ of those points.
     pub phi_min: Real,
 }
 
@@ -325,7 +332,9 @@ pub fn shift_curve(phi_c: Real, points: &[(Real, Real)]) -> Vec<(Real, Real)> {
 /// One bin [lo, hi) of Δφ with the statistics of the points that fell in it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bin {
+    /// Lower edge of the bin.
     pub lo: Real,
+    /// Upper edge of the bin.
     pub hi: Real,
     /// Mean Δφ of the points in the bin.
     pub dphi_mean: Real,
@@ -448,6 +457,7 @@ pub fn fit_bins(bins: &[Bin], range: &FitRange) -> Option<PowerLawFit> {
 /// How many members converged at one φ.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ConvergedAt {
+    /// The liquid fraction.
     pub phi: Real,
     /// Members with a state at this φ.
     pub members: usize,
@@ -456,6 +466,7 @@ pub struct ConvergedAt {
 }
 
 impl ConvergedAt {
+    /// converged / members (0 without members).
     pub fn fraction(&self) -> Real {
         if self.members == 0 {
             0.0
@@ -531,11 +542,13 @@ pub fn force_distribution(states: &[Vec<Real>], bins: usize) -> ForceDistributio
 /// Mean, sample standard deviation and standard error of a sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Stats {
+    /// The mean.
     pub mean: Real,
     /// Sample standard deviation (n − 1; 0 for one value).
     pub std: Real,
     /// std / sqrt(n).
     pub sem: Real,
+    /// Values in the sample.
     pub count: usize,
 }
 
@@ -581,7 +594,9 @@ pub struct EnsembleAnalysis {
     pub dz_fit: Option<PowerLawFit>,
     /// Fraction of members converged at every φ.
     pub converged: Vec<ConvergedAt>,
+    /// The bin width in Δφ.
     pub bin_width: Real,
+    /// The range of the power-law fits.
     pub range: FitRange,
 }
 

@@ -32,7 +32,7 @@
 //! ```
 //!
 //! Past one relaxation, [`study`] runs sweeps of φ ([`run_sweep`]) and ensembles
-//! ([`run_ensemble`]) into directories, resumably, and analyses them; [`reference`] holds
+//! ([`run_ensemble`]) into directories, resumably, and analyses them; [`reference`](mod@reference) holds
 //! the paper's numbers and the analytic hexagonal foam to compare with.
 
 #![warn(missing_docs)]
@@ -44,12 +44,18 @@ pub mod equilibrium;
 pub mod foam;
 pub mod generate;
 pub mod grid;
+// Not yet documented item by item (`cargo build` with this allow removed lists them).
+#[allow(missing_docs)]
 pub mod io;
 pub mod jamming;
 pub mod math;
 pub mod morse_witten;
 pub mod reference;
+// Not yet documented item by item (`cargo build` with this allow removed lists them).
+#[allow(missing_docs)]
 pub mod render;
+// Not yet documented item by item (`cargo build` with this allow removed lists them).
+#[allow(missing_docs)]
 pub mod solver;
 pub mod space;
 pub mod study;

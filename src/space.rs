@@ -18,7 +18,9 @@ pub struct PeriodicBox {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("box sides must be finite and positive, got Lx = {lx}, Ly = {ly}")]
 pub struct BadBox {
+    /// The side Lx given.
     pub lx: Real,
+    /// The side Ly given.
     pub ly: Real,
 }
 
@@ -37,14 +39,17 @@ impl PeriodicBox {
         Vec2::new(self.lx, self.ly)
     }
 
+    /// The side Lx.
     pub fn lx(&self) -> Real {
         self.lx
     }
 
+    /// The side Ly.
     pub fn ly(&self) -> Real {
         self.ly
     }
 
+    /// The area Lx Ly.
     pub fn area(&self) -> Real {
         self.lx * self.ly
     }
