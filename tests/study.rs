@@ -207,7 +207,7 @@ fn ensembles_resume_shard_and_merge_to_the_same_members() {
     }
 
     // The analysis of the merge is the analysis of the whole run.
-    let data = study::load(&[from_shards.clone()], false).unwrap();
+    let data = study::load(std::slice::from_ref(&from_shards), false).unwrap();
     assert_eq!(data.members.len(), 4);
     assert!(data.missing.is_empty());
     let a = study::write_analysis(&data, &Default::default(), &d.path("a1")).unwrap();

@@ -413,13 +413,7 @@ pub fn write_analysis(
     }
 
     // Summary.
-    let packing = jamming::stats(
-        &an.phi_c
-            .iter()
-            .flatten()
-            .map(|f| f.packing_fraction())
-            .collect::<Vec<_>>(),
-    );
+    let packing = packing_stats(&an);
     let total_steps: usize = an.converged.iter().map(|c| c.members).sum();
     let conv_steps: usize = an.converged.iter().map(|c| c.converged).sum();
     let stat_json = |s: Option<jamming::Stats>| match s {
@@ -480,6 +474,17 @@ pub fn write_analysis(
     o.report = report(data, &o, packing);
     io::write_atomic(&out.join("analysis.md"), o.report.as_bytes())?;
     Ok(o)
+}
+
+/// The statistics of 1 − φc over the members with a fit.
+fn packing_stats(an: &EnsembleAnalysis) -> Option<jamming::Stats> {
+    jamming::stats(
+        &an.phi_c
+            .iter()
+            .flatten()
+            .map(|f| f.packing_fraction())
+            .collect::<Vec<_>>(),
+    )
 }
 
 fn fit_cell(f: &Option<PowerLawFit>) -> String {
@@ -690,14 +695,7 @@ impl AnalysisOutcome {
     pub fn summary_line(&self) -> String {
         let o = self;
         let an = &o.analysis;
-        let p = jamming::stats(
-            &an.phi_c
-                .iter()
-                .flatten()
-                .map(|f| f.packing_fraction())
-                .collect::<Vec<_>>(),
-        );
-        let pk = match p {
+        let pk = match packing_stats(an) {
             Some(p) => format!(
                 "jamming packing fraction {:.4} ± {:.4} (std, {} members)",
                 p.mean, p.std, p.count

@@ -261,7 +261,7 @@ pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
     let start = SweepStart::from_file(foam, seed, input_path, &input_bytes);
     let spec = SweepSpec {
         phis,
-        params: params.clone(),
+        params,
         invocation: Invocation {
             command: command_line(),
             reproduce: reproducible_command_line(),
