@@ -15,26 +15,34 @@ use crate::space::{BadBox, PeriodicBox};
 pub struct Foam {
     bx: PeriodicBox,
     bubbles: Bubbles,
-    /// The contact network: every contact with F > 0 after a converged solve.
-    pub contacts: ContactStore,
+    /// The contact network: every contact with F > 0 after a converged solve. Changed only
+    /// inside the crate (the solvers), which keep its per-bubble index current.
+    pub(crate) contacts: ContactStore,
 }
 
 /// Why a foam could not be built or changed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FoamError {
+    /// The box is not valid.
     #[error(transparent)]
     Box(#[from] BadBox),
+    /// The bubbles are not valid.
     #[error(transparent)]
     Bubbles(#[from] BadBubbles),
+    /// A bubble too large for the box.
     #[error(
         "bubble {index} has diameter {diameter} but the shorter box side is {side}: a bubble \
          must be smaller than half the box for the minimum-image convention to hold"
     )]
     BubbleTooLarge {
+        /// The bubble.
         index: usize,
+        /// Its diameter.
         diameter: Real,
+        /// The shorter box side.
         side: Real,
     },
+    /// A liquid fraction outside (0, 1).
     #[error("liquid fraction {0} is outside (0, 1)")]
     BadLiquidFraction(Real),
 }
@@ -69,26 +77,38 @@ impl Foam {
         })
     }
 
+    /// The contact network (read-only: [`Foam::with_contacts`] builds a foam with given
+    /// contacts, the solvers change them).
+    pub fn contacts(&self) -> &ContactStore {
+        &self.contacts
+    }
+
+    /// The periodic box.
     pub fn periodic_box(&self) -> &PeriodicBox {
         &self.bx
     }
 
+    /// The bubbles (centres and radii).
     pub fn bubbles(&self) -> &Bubbles {
         &self.bubbles
     }
 
+    /// Number of bubbles.
     pub fn len(&self) -> usize {
         self.bubbles.len()
     }
 
+    /// Always false: a foam has at least two bubbles.
     pub fn is_empty(&self) -> bool {
         self.bubbles.is_empty()
     }
 
+    /// The centres.
     pub fn positions(&self) -> &[Vec2] {
         self.bubbles.positions()
     }
 
+    /// The radii.
     pub fn radii(&self) -> &[Real] {
         self.bubbles.radii()
     }

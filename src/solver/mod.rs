@@ -3,12 +3,12 @@
 //!
 //! - [`Scheme::Fire`] (the default): the contact forces are the unknowns at fixed centres,
 //!   solved exactly as a complementarity problem ([`forces`]); the centres move by FIRE on the
-//!   net forces of eq. (13) ([`fire`]).
-//! - [`Scheme::Paper`]: the iteration of section 4 exactly as published ([`paper`]), kept as
+//!   net forces of eq. (13) (`solver/fire.rs`).
+//! - [`Scheme::Paper`]: the iteration of section 4 exactly as published (`solver/paper.rs`), kept as
 //!   the reference users compare with.
 //!
 //! [`relax_at`] relaxes at a requested liquid fraction, continuing in φ where one affine
-//! compression step would exceed the validity limit ([`continuation`]).
+//! compression step would exceed the validity limit (`solver/continuation.rs`).
 //!
 //! Every solve returns a [`SolveReport`]: converged or not and why, iterations, the largest
 //! net force, contacts added and removed, and the residuals of all equilibrium conditions.
@@ -16,10 +16,10 @@
 //! failure the foam holds the last good state.
 
 mod continuation;
-pub mod fire;
+mod fire;
 pub mod forces;
 mod newton;
-pub mod paper;
+mod paper;
 
 pub use continuation::{relax_at, PhiRelaxation, PHI_STEP, PHI_STEP_MIN};
 
