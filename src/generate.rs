@@ -46,6 +46,11 @@ pub enum GenerateError {
     Foam(#[from] FoamError),
     #[error("a hexagonal box needs at least 2 columns and an even number of rows ≥ 2, got {cols} × {rows}")]
     BadLattice { cols: usize, rows: usize },
+    #[error(
+        "{requested} bubbles are more than a foam can index (at most {MAX_BUBBLES}: contacts \
+         name their bubbles by 32-bit indices)"
+    )]
+    TooManyBubbles { requested: u128 },
     #[error("polydispersity {0} is out of range: the coefficient of variation must lie in [0, 1)")]
     BadPolydispersity(Real),
     #[error("the soft-disk relaxation left an overlap of {0:.3e}: liquid fraction too low for an unjammed start")]
@@ -80,6 +85,20 @@ pub enum GenerateError {
     Interrupted { fire_steps: usize },
 }
 
+/// The most bubbles a generated foam may have: [`crate::contacts::ContactStore`] names
+/// bubbles by `u32` indices. Checked before anything is allocated.
+pub const MAX_BUBBLES: usize = u32::MAX as usize;
+
+/// Refuse more than [`MAX_BUBBLES`] bubbles (`requested` may be a product that overflowed
+/// `usize`, hence `u128`).
+fn check_count(requested: u128) -> Result<usize, GenerateError> {
+    if requested <= MAX_BUBBLES as u128 {
+        Ok(requested as usize)
+    } else {
+        Err(GenerateError::TooManyBubbles { requested })
+    }
+}
+
 /// The box aspect ratios Lx/Ly the generators accept.
 pub const ASPECT_RANGE: std::ops::RangeInclusive<Real> = 0.1..=10.0;
 
@@ -88,20 +107,21 @@ pub fn hexagonal(cols: usize, rows: usize, phi: Real) -> Result<Foam, GenerateEr
     if cols < 2 || rows < 2 || !rows.is_multiple_of(2) {
         return Err(GenerateError::BadLattice { cols, rows });
     }
+    let n = check_count(cols as u128 * rows as u128)?;
     if !(phi > 0.0 && phi < 1.0) {
         return Err(FoamError::BadLiquidFraction(phi).into());
     }
     let d = (2.0 * PI / (3f64.sqrt() * (1.0 - phi))).sqrt();
     let h = d * 3f64.sqrt() / 2.0;
     let bx = PeriodicBox::new(cols as Real * d, rows as Real * h).map_err(FoamError::from)?;
-    let mut positions = Vec::with_capacity(cols * rows);
+    let mut positions = Vec::with_capacity(n);
     for r in 0..rows {
         for c in 0..cols {
             let x = (c as Real + 0.5 * (r % 2) as Real + 0.25) * d;
             positions.push(Vec2::new(x, (r as Real + 0.5) * h));
         }
     }
-    let radii = vec![1.0; cols * rows];
+    let radii = vec![1.0; n];
     Ok(Foam::new(
         bx,
         Bubbles::new(positions, radii).map_err(FoamError::from)?,
@@ -113,6 +133,7 @@ pub fn lognormal_radii(n: usize, cv: Real, rng: &mut impl Rng) -> Result<Vec<Rea
     if !(0.0..1.0).contains(&cv) {
         return Err(GenerateError::BadPolydispersity(cv));
     }
+    check_count(n as u128)?;
     if cv == 0.0 || n < 2 {
         return Ok(vec![1.0; n]);
     }

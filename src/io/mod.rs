@@ -34,7 +34,11 @@
 //!
 //! Every writer goes through [`write_atomic`]: the bytes go to `<path>.tmp` in the same
 //! directory, are synced, and the temporary file is renamed over `<path>`, so an interrupted
-//! run leaves either the old file or the new one, never half a file.
+//! run leaves either the old file or the new one, never half a file. A symbolic link is
+//! followed (the link stays, its target is replaced); character devices and FIFOs
+//! (`/dev/null`, a named pipe) are written through; directories, block devices and sockets
+//! are refused ([`output_target`]). Every reader goes through [`read_to_string`]: regular
+//! files of at most [`MAX_INPUT_BYTES`] only.
 
 pub mod state;
 pub mod text;
@@ -311,26 +315,116 @@ pub fn read_input(path: &Path, box_sides: Option<(Real, Real)>) -> Result<Loaded
     }
 }
 
-/// Write `bytes` to `path` atomically: to `<path>.tmp` in the same directory, synced, then
-/// renamed over `path`. On failure the temporary file is removed and `path` is untouched.
+/// Write `bytes` to `path`, the one place every output goes through. What happens depends on
+/// what `path` is (see [`output_target`]):
+///
+/// - a missing path or a regular file: written atomically, to `<path>.tmp` in the same
+///   directory, synced, then renamed over `path`; on failure the temporary file is removed
+///   and `path` is untouched;
+/// - a symbolic link: followed (to the end of a chain); the link stays, and its target is
+///   treated as above (a regular target is replaced atomically in its own directory);
+/// - a character device or a FIFO (`/dev/null`, `/dev/stdout`, a named pipe): written
+///   through, in place (not atomic: there is nothing to rename);
+/// - anything else (a directory, a block device, a socket, a link to a missing file): refused,
+///   and nothing is written.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
-    let tmp = tmp_path(path);
     let io_err = |action: &'static str, source: std::io::Error| IoError::Io {
         at: Location::file(path).into(),
         action,
         source,
     };
+    let target = match output_target(path)? {
+        OutputTarget::WriteThrough(target) => {
+            let mut f = fs::OpenOptions::new()
+                .write(true)
+                .open(&target)
+                .map_err(|e| io_err("open", e))?;
+            return f.write_all(bytes).map_err(|e| io_err("write", e));
+        }
+        OutputTarget::Replace(target) => target,
+    };
+    let tmp = tmp_path(&target);
     let result = (|| {
         let mut f = fs::File::create(&tmp).map_err(|e| io_err("create the temporary file", e))?;
         f.write_all(bytes).map_err(|e| io_err("write", e))?;
         f.sync_all().map_err(|e| io_err("sync", e))?;
         drop(f);
-        fs::rename(&tmp, path).map_err(|e| io_err("rename the temporary file over", e))
+        fs::rename(&tmp, &target).map_err(|e| io_err("rename the temporary file over", e))
     })();
     if result.is_err() {
         let _ = fs::remove_file(&tmp);
     }
     result
+}
+
+/// How [`write_atomic`] writes an output path.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum OutputTarget {
+    /// A regular file or a missing path (a symbolic link resolved to it): replaced
+    /// atomically.
+    Replace(PathBuf),
+    /// A character device or a FIFO: written in place.
+    WriteThrough(PathBuf),
+}
+
+/// What [`write_atomic`] would do with `path`, or why it refuses it; nothing is written.
+/// Commands call it before their work to refuse an output they could not write.
+pub fn output_target(path: &Path) -> Result<OutputTarget, IoError> {
+    use std::os::unix::fs::FileTypeExt;
+    let refuse = |detail: String| IoError::BadParameter {
+        at: Location::file(path).into(),
+        detail,
+    };
+    let meta = match fs::symlink_metadata(path) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Ok(OutputTarget::Replace(path.to_path_buf()))
+        }
+        Err(source) => {
+            return Err(IoError::Io {
+                at: Location::file(path).into(),
+                action: "look at the output path",
+                source,
+            })
+        }
+    };
+    let (target, kind) = if meta.file_type().is_symlink() {
+        // The type of what the link leads to (`/dev/stdout` leads to a pipe, which has no
+        // path to canonicalize: it is opened through the link).
+        let dangling = || {
+            refuse(
+                "is a symbolic link to a missing file (or a loop): not written; remove the \
+                 link or give its target"
+                    .into(),
+            )
+        };
+        let kind = fs::metadata(path).map_err(|_| dangling())?.file_type();
+        if kind.is_file() {
+            (fs::canonicalize(path).map_err(|_| dangling())?, kind)
+        } else {
+            (path.to_path_buf(), kind)
+        }
+    } else {
+        (path.to_path_buf(), meta.file_type())
+    };
+    if kind.is_file() {
+        Ok(OutputTarget::Replace(target))
+    } else if kind.is_char_device() || kind.is_fifo() {
+        Ok(OutputTarget::WriteThrough(target))
+    } else {
+        let what = if kind.is_dir() {
+            "a directory"
+        } else if kind.is_block_device() {
+            "a block device"
+        } else if kind.is_socket() {
+            "a socket"
+        } else {
+            "not a regular file"
+        };
+        Err(refuse(format!(
+            "is {what}: not written (outputs are regular files, or character devices and              FIFOs written through)"
+        )))
+    }
 }
 
 /// `<path>.tmp`, the temporary file of [`write_atomic`].
@@ -343,13 +437,49 @@ pub fn tmp_path(path: &Path) -> PathBuf {
     path.with_file_name(name)
 }
 
-/// The file as text (the `parse_*` functions skip a leading UTF-8 byte-order mark).
-pub(crate) fn read_to_string(path: &Path) -> Result<String, IoError> {
-    fs::read_to_string(path).map_err(|source| IoError::Io {
+/// The largest input file read, in bytes (4 GiB: a relaxed JSON state with its contacts
+/// takes about 490 bytes per bubble, so about 8 million bubbles).
+pub const MAX_INPUT_BYTES: u64 = 4 << 30;
+
+/// The file as text, the one place every input is read: only a regular file (a symbolic
+/// link to one is followed) of at most [`MAX_INPUT_BYTES`]; a device (`/dev/zero`), a FIFO
+/// or a directory is refused before anything is read (the `parse_*` functions skip a
+/// leading UTF-8 byte-order mark).
+pub fn read_to_string(path: &Path) -> Result<String, IoError> {
+    use std::io::Read;
+    let io_err = |action: &'static str, source: std::io::Error| IoError::Io {
         at: Location::file(path).into(),
-        action: "read",
+        action,
         source,
-    })
+    };
+    let too_large = |size: String| IoError::BadParameter {
+        at: Location::file(path).into(),
+        detail: format!(
+            "{size} is more than the {} GiB an input may have",
+            MAX_INPUT_BYTES >> 30
+        ),
+    };
+    let meta = fs::metadata(path).map_err(|e| io_err("read", e))?;
+    if !meta.is_file() {
+        return Err(IoError::BadParameter {
+            at: Location::file(path).into(),
+            detail: "is not a regular file (a device, FIFO, socket or directory): inputs are                      read from regular files only"
+                .into(),
+        });
+    }
+    if meta.len() > MAX_INPUT_BYTES {
+        return Err(too_large(format!("its size of {} bytes", meta.len())));
+    }
+    let f = fs::File::open(path).map_err(|e| io_err("read", e))?;
+    let mut text = String::new();
+    // The size may grow after the check (a file being written, /proc): read one byte more.
+    f.take(MAX_INPUT_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(|e| io_err("read", e))?;
+    if text.len() as u64 > MAX_INPUT_BYTES {
+        return Err(too_large("the file".into()));
+    }
+    Ok(text)
 }
 
 /// `text` without a leading UTF-8 byte-order mark.

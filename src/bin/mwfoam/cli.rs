@@ -116,6 +116,61 @@ fn polydispersity(s: &str) -> Result<f64, String> {
     }
 }
 
+/// An output path whose extension is one of `exts` (case-insensitive): the extension chooses
+/// the format, so any other is refused rather than written in a format it does not name. A
+/// character device or FIFO (`/dev/null`, `/dev/stdout`, a named pipe) is written through
+/// in the first format ([`mwfoam::io::write_atomic`]) if `through_ok`.
+fn output_with(s: &str, exts: &[&str], what: &str, through_ok: bool) -> Result<PathBuf, String> {
+    let p = PathBuf::from(s);
+    let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let through = through_ok
+        && matches!(
+        mwfoam::io::output_target(&p),
+        Ok(mwfoam::io::OutputTarget::WriteThrough(_))
+    );
+    if through || exts.iter().any(|x| ext.eq_ignore_ascii_case(x)) {
+        Ok(p)
+    } else {
+        let list: Vec<String> = exts.iter().map(|x| format!(".{x}")).collect();
+        Err(format!(
+            "{s:?}: the extension chooses the format; {what} is written as {}",
+            list.join(" or ")
+        ))
+    }
+}
+
+/// `relax -o`: a JSON state.
+fn state_output(s: &str) -> Result<PathBuf, String> {
+    output_with(s, &["json"], "the relaxed state", true)
+}
+
+/// `generate -o`: extended XYZ or a JSON state.
+fn configuration_output(s: &str) -> Result<PathBuf, String> {
+    output_with(
+        s,
+        &["xyz", "extxyz", "json"],
+        "a configuration (extended XYZ, or an mwfoam JSON state)",
+        true,
+    )
+}
+
+/// `render -o`: an SVG picture (a regular file: its two CSV files are written beside it).
+fn picture_output(s: &str) -> Result<PathBuf, String> {
+    output_with(s, &["svg"], "the picture", false)
+}
+
+impl Command {
+    /// The checks that involve several flags (each flag alone is checked by its value
+    /// parser): a failure is a bad command line (exit code 2).
+    pub fn check(&self) -> Result<(), String> {
+        if let Command::Hexagonal(a) = self {
+            crate::limits::check_bubbles(a.cols as u128 * a.rows as u128)
+                .map_err(|e| format!("--cols {} × --rows {}: {e}", a.cols, a.rows))?;
+        }
+        Ok(())
+    }
+}
+
 fn scheme(s: &str) -> Result<Scheme, String> {
     s.parse()
 }
@@ -141,7 +196,7 @@ pub struct SolveArgs {
     /// them (the per-bubble blocks of eq. 10 are built and applied in parallel); a smaller
     /// one runs on one thread, where a second core costs more than it gives (BENCHMARKS.md,
     /// "Threads"). Results never depend on this number.
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", value_parser = crate::limits::threads)]
     pub threads: Option<usize>,
 }
 
@@ -220,7 +275,7 @@ Examples:
 )]
 pub struct GenerateArgs {
     /// Number of bubbles N (≥ 2).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = crate::limits::bubbles)]
     pub n: usize,
     /// Target polydispersity P = std(R)/⟨R⟩ (coefficient of variation), in [0, 1).
     #[arg(long, value_name = "P", value_parser = polydispersity)]
@@ -243,8 +298,9 @@ pub struct GenerateArgs {
     /// jammed foam at φ down to 0.13 (relax it at the same φ), without sweeping down from 0.17.
     #[arg(long, requires = "phi", conflicts_with = "jammed")]
     pub packed: bool,
-    /// Output file: extended XYZ (`.xyz`), or an mwfoam JSON state (`.json`).
-    #[arg(short = 'o', long = "output", value_name = "OUT.xyz")]
+    /// Output file: extended XYZ (`.xyz`, `.extxyz`), or an mwfoam JSON state (`.json`); any
+    /// other extension is refused.
+    #[arg(short = 'o', long = "output", value_name = "OUT.xyz", value_parser = configuration_output)]
     pub output: PathBuf,
 }
 
@@ -285,8 +341,8 @@ pub struct RelaxArgs {
     pub phi: f64,
     #[command(flatten)]
     pub solve: SolveArgs,
-    /// Output JSON state.
-    #[arg(short = 'o', long = "output", value_name = "OUT.json")]
+    /// Output JSON state (`.json`; any other extension is refused).
+    #[arg(short = 'o', long = "output", value_name = "OUT.json", value_parser = state_output)]
     pub output: PathBuf,
 }
 
@@ -428,7 +484,7 @@ pub struct AnalysisArgs {
     #[arg(long, default_value_t = 0.5, value_parser = fraction, value_name = "F")]
     pub min_bin_fraction: f64,
     /// Bins of the contact-force histogram.
-    #[arg(long, default_value_t = 30, value_name = "B")]
+    #[arg(long, default_value_t = 30, value_name = "B", value_parser = crate::limits::force_bins)]
     pub force_bins: usize,
 }
 
@@ -520,10 +576,10 @@ Examples:
 )]
 pub struct EnsembleArgs {
     /// Number of members M (foams).
-    #[arg(long, default_value_t = 1000, value_name = "M")]
+    #[arg(long, default_value_t = 1000, value_name = "M", value_parser = crate::limits::members)]
     pub members: usize,
     /// Bubbles per foam N.
-    #[arg(long, default_value_t = 100, value_name = "N")]
+    #[arg(long, default_value_t = 100, value_name = "N", value_parser = crate::limits::bubbles)]
     pub n: usize,
     /// Polydispersity P = std(R)/⟨R⟩ (coefficient of variation).
     #[arg(long, default_value_t = 0.21, value_name = "P", value_parser = polydispersity)]
@@ -662,7 +718,7 @@ pub struct RenderArgs {
     #[command(flatten)]
     pub input: InputArgs,
     /// Picture width in pixels.
-    #[arg(long, default_value_t = 800.0, value_parser = positive, value_name = "PX")]
+    #[arg(long, default_value_t = 800.0, value_parser = crate::limits::width, value_name = "PX")]
     pub width: f64,
     /// Do not draw the contact-force network.
     #[arg(long)]
@@ -673,8 +729,8 @@ pub struct RenderArgs {
     /// Title line (default: "Morse–Witten foam").
     #[arg(long, value_name = "TEXT")]
     pub title: Option<String>,
-    /// Output SVG.
-    #[arg(short = 'o', long = "output", value_name = "PICTURE.svg")]
+    /// Output SVG (`.svg`; any other extension is refused).
+    #[arg(short = 'o', long = "output", value_name = "PICTURE.svg", value_parser = picture_output)]
     pub output: PathBuf,
 }
 
@@ -707,10 +763,10 @@ Example:
 )]
 pub struct HexagonalArgs {
     /// Lattice columns.
-    #[arg(long, default_value_t = 6, value_name = "C")]
+    #[arg(long, default_value_t = 6, value_name = "C", value_parser = crate::limits::lattice_side)]
     pub cols: usize,
     /// Lattice rows (even).
-    #[arg(long, default_value_t = 6, value_name = "R")]
+    #[arg(long, default_value_t = 6, value_name = "R", value_parser = crate::limits::lattice_side)]
     pub rows: usize,
     /// Step in Δφ.
     #[arg(long, default_value_t = 0.001, value_parser = positive, value_name = "S")]
@@ -751,7 +807,7 @@ pub struct TwoBubbleArgs {
     #[arg(long, default_value_t = 0.5, value_parser = positive, value_name = "F")]
     pub max_force: f64,
     /// Forces K per size difference.
-    #[arg(long, default_value_t = 10, value_name = "K")]
+    #[arg(long, default_value_t = 10, value_name = "K", value_parser = crate::limits::points)]
     pub points: usize,
     /// Output directory.
     #[arg(short = 'o', long = "output", value_name = "DIR")]
@@ -785,10 +841,10 @@ pub struct DemoArgs {
     #[arg(short = 'o', long = "output", value_name = "DIR")]
     pub output: PathBuf,
     /// Number of ensemble members (foams).
-    #[arg(long, default_value_t = 16, value_name = "M")]
+    #[arg(long, default_value_t = 16, value_name = "M", value_parser = crate::limits::members)]
     pub members: usize,
     /// Bubbles per foam.
-    #[arg(long, default_value_t = 100, value_name = "N")]
+    #[arg(long, default_value_t = 100, value_name = "N", value_parser = crate::limits::bubbles)]
     pub n: usize,
     /// Polydispersity (coefficient of variation of R).
     #[arg(long, default_value_t = 0.21, value_name = "P", value_parser = polydispersity)]
@@ -800,6 +856,6 @@ pub struct DemoArgs {
     #[arg(long, value_name = "S", default_value_t = 0.001, value_parser = positive)]
     pub step: f64,
     /// Worker threads (default: all cores); results do not depend on it.
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", value_parser = crate::limits::threads)]
     pub threads: Option<usize>,
 }

@@ -6,7 +6,7 @@ use mwfoam::solver::{Control, Progress, SolverParams};
 use std::fmt;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
 /// Why a command failed. Displays as one sentence naming the problem.
@@ -73,60 +73,154 @@ impl fmt::Display for StopCause {
     }
 }
 
+/// How long a first SIGINT/SIGTERM waits for a loop that polls a [`Stop`] to see it before
+/// the process exits at once.
+pub const SIGNAL_GRACE: Duration = Duration::from_secs(1);
+
+/// The process's signal state, shared by the handlers (installed once by
+/// [`install_signal_handlers`]) and every [`Stop`].
+struct Signals {
+    /// The signal received (0: none).
+    received: Arc<AtomicUsize>,
+    /// While true, the next SIGINT/SIGTERM ends the process at once (exit 128 + signal):
+    /// true until a command that polls a [`Stop`] starts ([`Stop::install`]), and again
+    /// after the first signal, so that a second one always ends the process.
+    exit_now: Arc<AtomicBool>,
+    /// A loop has seen the signal through [`Stop::cause`] and is stopping cleanly.
+    seen: Arc<AtomicBool>,
+}
+
+static SIGNALS: OnceLock<Signals> = OnceLock::new();
+
+/// Install the handlers of SIGINT and SIGTERM, once, before any command runs. The one signal
+/// design of the binary:
+///
+/// - in a command without a loop that can stop cleanly (`generate` except `--packed`,
+///   `merge`, `analyse`, `render`, `hexagonal`, `two-bubble`) the first signal ends the
+///   process at once, with exit code 130 (SIGINT) or 143 (SIGTERM);
+/// - in one with such a loop (`relax`, `sweep`, `ensemble`, `demo`, `generate --packed`, which
+///   call [`Stop::install`]) the first signal sets a flag that the loop polls, so the work in
+///   progress stops cleanly; if no loop has seen it within [`SIGNAL_GRACE`] (the process is
+///   reading input, starting threads, writing or analysing), the process exits then;
+/// - a second signal always ends the process at once.
+///
+/// An exit at once leaves every output whole: each is written to a temporary file and renamed
+/// ([`mwfoam::io::write_atomic`]), so at most a `*.tmp` file of the write in progress remains.
+pub fn install_signal_handlers() -> Result<(), CliError> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    static INSTALLED: AtomicBool = AtomicBool::new(false);
+    let signals = SIGNALS.get_or_init(|| Signals {
+        received: Arc::new(AtomicUsize::new(0)),
+        exit_now: Arc::new(AtomicBool::new(true)),
+        seen: Arc::new(AtomicBool::new(false)),
+    });
+    if INSTALLED.swap(true, Ordering::SeqCst) {
+        return Ok(());
+    }
+    for sig in [SIGINT, SIGTERM] {
+        // Order matters: the shutdown action runs first, so that the signal that sets
+        // `exit_now` (the first one) does not exit by it.
+        let registered = signal_hook::flag::register_conditional_shutdown(
+            sig,
+            128 + sig,
+            Arc::clone(&signals.exit_now),
+        )
+        .and_then(|_| signal_hook::flag::register(sig, Arc::clone(&signals.exit_now)))
+        .and_then(|_| {
+            signal_hook::flag::register_usize(sig, Arc::clone(&signals.received), sig as usize)
+        });
+        registered.map_err(|e| {
+            CliError::Input(format!("cannot install the handler of signal {sig}: {e}"))
+        })?;
+    }
+    Ok(())
+}
+
+/// Ends the process [`SIGNAL_GRACE`] after a first signal that no loop has seen.
+fn watchdog(signals: &'static Signals) {
+    let tick = Duration::from_millis(50);
+    let sig = loop {
+        match signals.received.load(Ordering::SeqCst) {
+            0 => std::thread::sleep(tick),
+            s => break s,
+        }
+    };
+    let start = Instant::now();
+    while start.elapsed() < SIGNAL_GRACE {
+        if signals.seen.load(Ordering::SeqCst) {
+            return;
+        }
+        std::thread::sleep(tick);
+    }
+    log_line(format_args!(
+        "mwfoam: signal {sig} outside a loop that can stop cleanly: exiting at once (every \
+         file already written is whole; rerun the same command to resume)"
+    ));
+    signal_hook::low_level::exit(128 + sig as i32);
+}
+
 /// When to stop starting new work: after SIGINT or SIGTERM, or past a wall-time limit.
 ///
-/// [`Stop::install`] registers handlers for SIGINT and SIGTERM: the first signal only sets a
-/// flag that the loops of `sweep` and `ensemble` poll before every step, so the step (and
-/// the atomic writes) in progress finish; a second signal ends the process at once with the
-/// same exit code (files already written stay whole, as every file is written atomically).
+/// [`Stop::install`] turns the first SIGINT or SIGTERM into a flag that the loops of `relax`,
+/// `sweep`, `ensemble` and `generate --packed` poll before every iteration and step, so the
+/// step in progress (and the atomic writes) finish; see [`install_signal_handlers`] for what
+/// happens when no loop polls within a second, and on a second signal.
 #[derive(Debug, Clone)]
 pub struct Stop {
     /// The signal number received (0: none).
     signal: Arc<AtomicUsize>,
+    /// Set when [`Stop::cause`] reports the signal (a loop is stopping cleanly).
+    seen: Arc<AtomicBool>,
     deadline: Option<(Instant, Duration)>,
 }
 
 impl Stop {
     /// Never stops (no handlers, no limit).
+    #[cfg(test)]
     pub fn never() -> Self {
         Self {
             signal: Arc::new(AtomicUsize::new(0)),
+            seen: Arc::new(AtomicBool::new(false)),
             deadline: None,
         }
     }
 
-    /// Watch SIGINT and SIGTERM, and the wall-time `limit` from now (if any).
+    /// Stop at the first SIGINT or SIGTERM (polled; handlers installed by
+    /// [`install_signal_handlers`]) and at the wall-time `limit` from now (if any).
     pub fn install(limit: Option<Duration>) -> Result<Self, CliError> {
-        use signal_hook::consts::{SIGINT, SIGTERM};
-        let stop = Self {
-            deadline: limit.map(|d| (Instant::now(), d)),
-            ..Self::never()
-        };
-        let armed = Arc::new(AtomicBool::new(false));
-        for sig in [SIGINT, SIGTERM] {
-            // Order matters: the shutdown action runs first, so only a second signal exits.
-            let registered = signal_hook::flag::register_conditional_shutdown(
-                sig,
-                128 + sig,
-                Arc::clone(&armed),
-            )
-            .and_then(|_| signal_hook::flag::register(sig, Arc::clone(&armed)))
-            .and_then(|_| {
-                signal_hook::flag::register_usize(sig, Arc::clone(&stop.signal), sig as usize)
-            });
-            registered.map_err(|e| {
-                CliError::Input(format!("cannot install the handler of signal {sig}: {e}"))
-            })?;
+        install_signal_handlers()?;
+        let signals = SIGNALS.get().expect("handlers installed");
+        static WATCHDOG: std::sync::Once = std::sync::Once::new();
+        let mut spawned = Ok(());
+        WATCHDOG.call_once(|| {
+            spawned = std::thread::Builder::new()
+                .name("signal-watchdog".into())
+                .spawn(move || watchdog(signals))
+                .map(|_| ());
+        });
+        spawned.map_err(|e| CliError::Input(format!("cannot start the signal watchdog: {e}")))?;
+        if signals.received.load(Ordering::SeqCst) == 0 {
+            signals.exit_now.store(false, Ordering::SeqCst);
         }
-        Ok(stop)
+        Ok(Self {
+            signal: Arc::clone(&signals.received),
+            seen: Arc::clone(&signals.seen),
+            deadline: limit.map(|d| (Instant::now(), d)),
+        })
     }
 
     /// Why the run must stop now, if it must.
     pub fn cause(&self) -> Option<StopCause> {
         match self.signal.load(Ordering::SeqCst) {
             0 => {}
-            s if s == signal_hook::consts::SIGTERM as usize => return Some(StopCause::Terminate),
-            _ => return Some(StopCause::Interrupt),
+            s => {
+                self.seen.store(true, Ordering::SeqCst);
+                return Some(if s == signal_hook::consts::SIGTERM as usize {
+                    StopCause::Terminate
+                } else {
+                    StopCause::Interrupt
+                });
+            }
         }
         match self.deadline {
             Some((start, limit)) if start.elapsed() >= limit => Some(StopCause::Walltime(limit)),
@@ -402,7 +496,7 @@ impl<'a> Watch<'a> {
             let t = self.start.elapsed().as_secs_f64();
             if t >= self.next_line_s {
                 self.next_line_s = t + PROGRESS_EVERY_S;
-                eprintln!(
+                log!(
                     "{label}: {} {}, max net force {:.3e}{} (tolerance {:.1e}), {t:.0} s",
                     p.iterations, self.steps, p.max_net_force, self.unit, self.tolerance
                 );
@@ -412,15 +506,24 @@ impl<'a> Watch<'a> {
     }
 }
 
-/// A rayon pool with `threads` workers (all cores if None).
+/// A rayon pool with `threads` workers (if None, rayon's default: every core). More threads than the cores this
+/// process may use (`std::thread::available_parallelism`, which counts CPU affinity and
+/// cgroup quotas) are clamped to the cores, with a note on stderr: extra threads cannot make
+/// a run faster, only slower to start and to stop, and results never depend on the number.
+/// `--threads 0` is refused by the command line ([`crate::limits::threads`]).
 pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, CliError> {
-    if threads == Some(0) {
-        return Err(CliError::Input(
-            "--threads 0: need at least one thread".into(),
-        ));
-    }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let workers = match threads {
+        Some(t) if t > cores => {
+            log!("mwfoam: note: --threads {t}: this machine gives the process {cores} cores; using {cores} threads");
+            cores
+        }
+        Some(t) => t.max(1),
+        // rayon's default: RAYON_NUM_THREADS if set, else every core.
+        None => 0,
+    };
     rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
+        .num_threads(workers)
         .build()
         .map_err(|e| CliError::Input(format!("cannot start the thread pool: {e}")))
 }
@@ -449,10 +552,21 @@ pub fn xyz_seed(path: &Path) -> Option<u64> {
     })
 }
 
+/// Write one line to stderr. Errors are ignored: with stderr a pipe whose reader has gone
+/// (`mwfoam … 2>&1 | head`: EPIPE, since Rust ignores SIGPIPE), a full disk or a closed
+/// descriptor there is nowhere left to report them, and a lost log line must never stop or
+/// crash the computation (data files are written and checked separately, by `mwfoam::io`).
+pub fn log_line(args: fmt::Arguments) {
+    use std::io::Write;
+    let mut line = args.to_string();
+    line.push('\n');
+    let _ = std::io::stderr().lock().write_all(line.as_bytes());
+}
+
 /// Print the readers' warnings on stderr.
 pub fn print_warnings(warnings: &[String]) {
     for w in warnings {
-        eprintln!("mwfoam: warning: {}", single_line(w));
+        log!("mwfoam: warning: {}", single_line(w));
     }
 }
 
