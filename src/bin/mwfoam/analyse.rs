@@ -689,7 +689,7 @@ pub fn summary_line(o: &Outcome) -> String {
 pub fn run(a: &AnalyseArgs) -> Result<(), CliError> {
     let data = merge::load(&a.inputs, a.partial)?;
     let o = write_analysis(&data, &a.analysis, &a.output)?;
-    eprintln!(
+    log!(
         "analyse: {} → {}",
         summary_line(&o),
         a.output.join("analysis.md").display()

@@ -54,7 +54,7 @@ pub fn run(a: &DemoArgs) -> Result<(), CliError> {
     )?;
     let stop = Stop::install(None)?;
     let summary = run_ensemble(&st, None, a.threads, &a.output, &stop)?;
-    eprintln!("demo: ensemble: {}", summary_line(&summary));
+    log!("demo: ensemble: {}", summary_line(&summary));
     let data = merge::load(std::slice::from_ref(&a.output), false)?;
     let o = analyse::write_analysis(&data, &analysis, &a.output)?;
     let wall = t.elapsed().as_secs_f64();
@@ -99,7 +99,7 @@ pub fn run(a: &DemoArgs) -> Result<(), CliError> {
          settings."
     );
     io::write_atomic(&a.output.join("report.md"), s.as_bytes())?;
-    eprintln!(
+    log!(
         "demo: done in {wall:.1} s; {} → {}",
         analyse::summary_line(&o),
         a.output.join("report.md").display()

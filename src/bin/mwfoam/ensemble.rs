@@ -435,7 +435,7 @@ impl Progress {
         if due {
             let elapsed = self.start.elapsed().as_secs_f64();
             let eta = elapsed / done as f64 * (self.total - done) as f64;
-            eprintln!(
+            log!(
                 "ensemble: {done}/{} members done ({:.0} %), {:.0} s elapsed, about {:.0} s to \
                  go; last: {line}",
                 self.total,
@@ -543,7 +543,7 @@ pub fn run_ensemble(
             in_shard.len()
         )
     });
-    eprintln!(
+    log!(
         "ensemble: {} members{shard_text} × {} bubbles, polydispersity {}, master seed {}, sweep {} \
          → {} by {} ({} steps after {} compression steps from φ = {}); {} to run, {} already \
          complete, {} threads → {}",
@@ -695,7 +695,7 @@ pub fn run(a: &EnsembleArgs) -> Result<(), CliError> {
     }
     let stop = Stop::install(a.stop.max_walltime)?;
     let summary = run_ensemble(&st, a.shard, a.solve.threads, &a.output, &stop)?;
-    eprintln!("ensemble: {}", summary_line(&summary));
+    log!("ensemble: {}", summary_line(&summary));
     if a.analyse {
         analyse_into(&a.output, &a.analysis)?;
     }
@@ -706,7 +706,7 @@ pub fn run(a: &EnsembleArgs) -> Result<(), CliError> {
 fn analyse_into(dir: &Path, a: &AnalysisArgs) -> Result<(), CliError> {
     let data = crate::merge::load(&[dir.to_path_buf()], false)?;
     let out = analyse::write_analysis(&data, a, dir)?;
-    eprintln!("analyse: {}", analyse::summary_line(&out));
+    log!("analyse: {}", analyse::summary_line(&out));
     Ok(())
 }
 

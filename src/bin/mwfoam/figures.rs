@@ -95,7 +95,7 @@ pub fn run_hexagonal(a: &HexagonalArgs) -> Result<(), CliError> {
     let mut foam = hexagonal(a.cols, a.rows, phi_c)
         .map_err(|e| CliError::Input(format!("--cols {} --rows {}: {e}", a.cols, a.rows)))?;
     ensure_dir(&a.output)?;
-    eprintln!(
+    log!(
         "hexagonal: {} × {} lattice stepped down from the wet limit φc = {phi_c:.6} to Δφ = {} \
          by {}, scheme {}, tolerance {:e}",
         a.cols, a.rows, a.to, a.step, params.scheme, params.tolerances.net_force
@@ -304,7 +304,7 @@ pub fn run_hexagonal(a: &HexagonalArgs) -> Result<(), CliError> {
         ],
     };
     write_plot(&a.output, "eps_hexagonal", &plot)?;
-    eprintln!(
+    log!(
         "hexagonal: {} of {} steps converged in {:.1} s; largest relative deviation from the \
          analytic Morse–Witten ε {worst:.1e}{} → {}",
         rows.len() - failed.len(),
@@ -464,7 +464,7 @@ pub fn run_two_bubble(a: &TwoBubbleArgs) -> Result<(), CliError> {
                 .collect(),
         },
     )?;
-    eprintln!(
+    log!(
         "two-bubble: {} rows in {:.1} s; largest |relative error| of eq. (9) {:.2} % for f ≤ {} → {}",
         rows.len(),
         t.elapsed().as_secs_f64(),
@@ -512,7 +512,7 @@ pub fn run_render(a: &RenderArgs) -> Result<(), CliError> {
     io::write_atomic(&a.output, render::foam_svg(&foam, &opts).as_bytes())?;
     io::write_atomic(&csv, render::foam_picture_csv(&foam).as_bytes())?;
     io::write_atomic(&contacts, render::contact_network_csv(&foam).as_bytes())?;
-    eprintln!(
+    log!(
         "render: {} bubbles, {} contacts, φ = {:.4} → {} (+ {}, {})",
         foam.len(),
         foam.contacts.len(),

@@ -42,7 +42,7 @@ pub fn run(a: &GenerateArgs) -> Result<(), CliError> {
     write_configuration(&a.output, &foam, a.seed, a.polydispersity, command_line())?;
     let bx = foam.periodic_box();
     let b = foam.bubbles();
-    eprintln!(
+    log!(
         "generate: N = {}, box {:.4} × {:.4} R0, φ = {:.4}, polydispersity CV = {:.4} (paper's \
          formula sqrt(<R²>/<R>²) − 1 = {:.4}), seed {} → {}",
         foam.len(),
@@ -91,7 +91,7 @@ fn run_jammed(a: &GenerateArgs) -> Result<(), CliError> {
     let bx = j.foam.periodic_box();
     let b = j.foam.bubbles();
     let live = a.n - s.rattlers;
-    eprintln!(
+    log!(
         "generate --jammed: N = {}, box {:.4} × {:.4} R0, packing fraction φ_J = {:.7} (last \
          unjammed {:.7}), liquid fraction 1 − φ_J = {:.7}, soft-disk V/N = {:.2e}, {} contacts \
          ({} among {} non-rattlers, {} rattlers), polydispersity CV = {:.4} (paper's formula \
@@ -166,7 +166,7 @@ fn run_packed(a: &GenerateArgs, phi: f64) -> Result<(), CliError> {
     )?;
     let bx = p.foam.periodic_box();
     let b = p.foam.bubbles();
-    eprintln!(
+    log!(
         "generate --packed: N = {}, box {:.4} × {:.4} R0, φ = {:.4}, soft disks minimised in {} \
          FIRE steps to a largest net force {:.2e} ({} contacts, {} rattlers, largest overlap \
          {:.2e} of R_i + R_j), polydispersity CV = {:.4} (paper's formula {:.4}), {:.1} s, \

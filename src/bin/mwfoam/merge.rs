@@ -475,14 +475,14 @@ pub fn run(a: &MergeArgs) -> Result<(), CliError> {
                           depend only on the settings; wall_times.csv and this file do not",
     });
     write_json(&out.join("ensemble.json"), &meta)?;
-    eprintln!(
+    log!(
         "merge: {} members from {} directories → {}",
         data.members.len(),
         data.sources.len(),
         out.display()
     );
     let outcome = analyse::write_analysis(&data, &a.analysis, out)?;
-    eprintln!("analyse: {}", analyse::summary_line(&outcome));
+    log!("analyse: {}", analyse::summary_line(&outcome));
     Ok(())
 }
 

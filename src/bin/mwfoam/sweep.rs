@@ -68,7 +68,7 @@ pub fn read_input(a: &InputArgs) -> Result<Input, CliError> {
     };
     print_warnings(&loaded.warnings);
     if loaded.wrapped > 0 {
-        eprintln!(
+        log!(
             "mwfoam: note: {}: {} bubble centres lay outside the box and were wrapped into it",
             path.display(),
             loaded.wrapped
@@ -495,7 +495,7 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
     if r.kept_start {
         // The file holds the unsolved start: its contacts and net forces (none for a
         // configuration without forces) say nothing about the foam at φ.
-        eprintln!(
+        log!(
             "relax: {status}; no state at φ = {} could be solved ({} overlap-separating steps \
              tried): {} holds the start, scaled to that φ",
             a.phi,
@@ -503,7 +503,7 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
             a.output.display()
         );
     } else {
-        eprintln!(
+        log!(
             "relax: {status}; {} iterations{solves}, max net force {:.3e} γ, ε = {:.6e}, \
              Z = {:.4} (without rattlers {:.4}, isostatic {:.4}), {} contacts, φ = {} → {}",
             r.iterations,
@@ -519,7 +519,7 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
     }
     if matches!(r.stop, StopReason::ValidityExceeded { .. }) {
         if phi_start - a.phi > SWEEP_HINT_DPHI {
-            eprintln!(
+            log!(
                 "relax: the start is at φ = {phi_start:.4}; compressed to {} in one affine step, \
                  overlaps beyond what eq. (10) allows remain. Compress in steps instead: \
                  `mwfoam sweep {} --from {:.2} --to {} --step 0.01 -o DIR`",
@@ -529,7 +529,7 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
                 a.phi
             );
         } else if a.phi <= PACKED_HINT_PHI - 0.01 + 1e-9 {
-            eprintln!(
+            log!(
                 "relax: the start's own overlaps at φ = {} are beyond what eq. (10) allows (as \
                  for some `generate --packed` starts below φ = 0.13). Make the foam at \
                  {PACKED_HINT_PHI} and step down: `mwfoam generate … --phi {PACKED_HINT_PHI} \
@@ -585,7 +585,7 @@ pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
     settings["completed"] = false.into();
     let settings_path = a.output.join("sweep.json");
     write_json(&settings_path, &settings)?;
-    eprintln!(
+    log!(
         "sweep: {} bubbles, φ {} → {} in {} steps of {}, scheme {}, tolerance {:e} → {}",
         foam.len(),
         a.from,
@@ -600,7 +600,7 @@ pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
         let (loaded, _) = io::read_state_record(state)?;
         print_warnings(&loaded.warnings);
         foam = loaded.foam;
-        eprintln!(
+        log!(
             "sweep: resuming: {done} of {} steps already finished in {}; going on from {}",
             phis.len(),
             a.output.display(),
@@ -621,7 +621,7 @@ pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
     let result = pool.install(|| {
         sweep(&mut foam, &phis[done..], &params, &out, |s, _| {
             finished += 1;
-            eprintln!("sweep: {}", s.progress_line());
+            log!("sweep: {}", s.progress_line());
             Ok(())
         })
     });
@@ -663,7 +663,7 @@ pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
     } else {
         String::new()
     };
-    eprintln!(
+    log!(
         "sweep: done, {converged} of {} steps converged{skipped} in {:.1} s",
         phis.len(),
         t.elapsed().as_secs_f64()
