@@ -27,8 +27,9 @@ pub enum FoamError {
     #[error(transparent)]
     Bubbles(#[from] BadBubbles),
     #[error(
-        "bubble {index} has diameter {diameter} but the shorter box side is {side}: a bubble \
-         must be smaller than half the box for the minimum-image convention to hold"
+        "bubble {index} has diameter {diameter} but the shorter box side is {side}: a bubble's \
+         diameter must be below half of it ({}) for the minimum-image convention to hold",
+        .side / 2.0
     )]
     BubbleTooLarge {
         index: usize,

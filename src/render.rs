@@ -101,6 +101,96 @@ impl Default for FoamPictureOptions {
     }
 }
 
+/// A contact whose centres are farther apart than this multiple of R_i + R_j is not a
+/// contact of the state drawn: undeformed disks just touch at 1, and every equilibrium
+/// contact is closer (the deformations of eq. 11 are positive).
+pub const CONTACT_REACH: Real = 1.25;
+
+/// A drawn outline reaching farther than this multiple of its radius from the centre means
+/// contact forces far beyond the validity of eq. (10) (its largest force, 4π/3 by eq. 7,
+/// moves the outline by at most ~R).
+pub const OUTLINE_REACH: Real = 3.0;
+
+/// What is wrong with a state as a picture of a foam, one sentence per problem (empty for a
+/// consistent state): contact forces that are not finite or negative; contacts between
+/// bubbles farther apart than [`CONTACT_REACH`] × (R_i + R_j), naming an image shift beyond
+/// the neighbouring boxes; outlines (eqs. 1–2) that are not finite or reach beyond
+/// [`OUTLINE_REACH`] × R_i. [`foam_svg`] does not draw those contacts and outlines and says
+/// so in the picture; the caller reports the list.
+pub fn inconsistencies(foam: &Foam) -> Vec<String> {
+    let mut out = Vec::new();
+    let bx = foam.periodic_box();
+    let pos = foam.positions();
+    let radii = foam.radii();
+    let cs = &foam.contacts;
+    for c in 0..cs.len() {
+        let (i, j) = (cs.i[c] as usize, cs.j[c] as usize);
+        let f = cs.force[c];
+        if !(f.is_finite() && f >= 0.0) {
+            out.push(format!(
+                "contact {c} ({i}–{j}): force {} is not a finite number ≥ 0",
+                sci_text(f)
+            ));
+        }
+        let d = bx.displacement(pos[i], pos[j], cs.shift[c]).length();
+        let reach = radii[i] + radii[j];
+        if !(d <= CONTACT_REACH * reach) {
+            let sh = cs.shift[c];
+            let shift = if sh.x.abs() > 1 || sh.y.abs() > 1 {
+                format!(" through the image shift ({}, {}) boxes", sh.x, sh.y)
+            } else {
+                String::new()
+            };
+            out.push(format!(
+                "contact {c} ({i}–{j}): the centres are {} R0 apart{shift}, far beyond the                  R_i + R_j = {} of two touching disks",
+                sci_text(d),
+                sci_text(reach)
+            ));
+        }
+    }
+    let contacts = bubble_contacts(foam);
+    for (b, list) in contacts.iter().enumerate() {
+        if let Some(reach) = outline_problem(radii[b], list) {
+            out.push(format!(
+                "bubble {b}: its outline (eqs. 1–2) {reach}: contact forces beyond the                  validity of eq. (10)"
+            ));
+        }
+    }
+    out
+}
+
+/// Why the outline of a bubble is not drawn, if it is not: not finite, or reaching beyond
+/// [`OUTLINE_REACH`] × R.
+fn outline_problem(radius: Real, contacts: &[(Vec2, Real)]) -> Option<String> {
+    let outline = bubble_outline(radius, contacts, OUTLINE_POINTS);
+    let far = outline.iter().map(|p| p.length()).fold(0.0, |a: Real, r| {
+        if r.is_nan() {
+            Real::INFINITY
+        } else {
+            a.max(r)
+        }
+    });
+    if !far.is_finite() {
+        Some("is not finite".into())
+    } else if far > OUTLINE_REACH * radius {
+        Some(format!(
+            "reaches {} R from its centre",
+            sci_text(far / radius)
+        ))
+    } else {
+        None
+    }
+}
+
+/// A number in a message: plain when moderate, scientific (`1e308`) otherwise.
+fn sci_text(v: Real) -> String {
+    if v.is_finite() && v != 0.0 && (v.abs() >= 1e6 || v.abs() < 1e-3) {
+        format!("{v:.3e}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
 /// The outline of a bubble of radius `radius` with contacts given as (unit direction from the
 /// centre towards the contact, force F): the points ρ(θ) (cos θ, sin θ) relative to the
 /// centre, with ρ from [`morse_witten::rho`], at `points` equally spaced θ plus the exact
@@ -191,6 +281,7 @@ pub fn foam_svg(foam: &Foam, opts: &FoamPictureOptions) -> String {
     let wrapped: Vec<Vec2> = foam.positions().iter().map(|p| bx.wrap(*p)).collect();
     let energies = analysis::bubble_energies(foam);
     let contacts = bubble_contacts(foam);
+    let problems = inconsistencies(foam);
     let r0 = if n > 0 {
         foam.bubbles().mean_radius()
     } else {
@@ -204,7 +295,7 @@ pub fn foam_svg(foam: &Foam, opts: &FoamPictureOptions) -> String {
         800.0
     };
     let margin = 16.0;
-    let title_h = 58.0;
+    let title_h = if problems.is_empty() { 58.0 } else { 76.0 };
     let legend_w = if opts.show_energy || opts.show_forces {
         180.0
     } else {
@@ -301,6 +392,17 @@ pub fn foam_svg(foam: &Foam, opts: &FoamPictureOptions) -> String {
         foam.contacts.len()
     );
 
+    if !problems.is_empty() {
+        let _ = writeln!(
+            out,
+            "<text x=\"{}\" y=\"64\" {FONT} font-size=\"12\" fill=\"{FORCE_COLOUR}\">Inconsistent state, {} problem{} (not drawn): {}</text>",
+            num(margin),
+            problems.len(),
+            if problems.len() == 1 { "" } else { "s" },
+            escape(&problems[0])
+        );
+    }
+
     // Bubbles and their images, clipped to the box.
     out.push_str("<g clip-path=\"url(#mwfoam-box)\">\n");
     out.push_str(
@@ -309,7 +411,7 @@ pub fn foam_svg(foam: &Foam, opts: &FoamPictureOptions) -> String {
     for b in 0..n {
         let outline = bubble_outline(radii[b], &contacts[b], OUTLINE_POINTS);
         let c = wrapped[b];
-        if !c.is_finite() || outline.iter().any(|p| !p.is_finite()) {
+        if !c.is_finite() || outline_problem(radii[b], &contacts[b]).is_some() {
             continue;
         }
         let ext = outline.iter().map(|p| p.abs()).fold(Vec2::ZERO, Vec2::max);
@@ -346,7 +448,8 @@ pub fn foam_svg(foam: &Foam, opts: &FoamPictureOptions) -> String {
             let d = bx.displacement(pos[i], pos[j], cs.shift[c]);
             let a = wrapped[i];
             let e = a + d;
-            if !(a.is_finite() && e.is_finite()) {
+            let reach = CONTACT_REACH * (radii[i] + radii[j]);
+            if !(a.is_finite() && e.is_finite() && d.length() <= reach) {
                 continue;
             }
             for shift in image_shifts(&bx, a.min(e), a.max(e)) {
@@ -1015,8 +1118,9 @@ fn hex(c: [u8; 3]) -> String {
 
 /// A pixel coordinate with two decimals (non-finite values, which callers skip, as 0).
 fn num(v: Real) -> String {
-    if v.is_finite() {
-        format!("{}", (v * 100.0).round() / 100.0 + 0.0)
+    let r = (v * 100.0).round() / 100.0;
+    if r.is_finite() {
+        format!("{}", r + 0.0)
     } else {
         "0".to_string()
     }
@@ -1024,8 +1128,9 @@ fn num(v: Real) -> String {
 
 /// A stroke width with three decimals.
 fn num3(v: Real) -> String {
-    if v.is_finite() {
-        format!("{}", (v * 1000.0).round() / 1000.0 + 0.0)
+    let r = (v * 1000.0).round() / 1000.0;
+    if r.is_finite() {
+        format!("{}", r + 0.0)
     } else {
         "0".to_string()
     }

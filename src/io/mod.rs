@@ -116,6 +116,16 @@ impl fmt::Display for Location {
     }
 }
 
+/// A number in a message: as Rust prints it between 1e-4 and 1e15 (`0.5`, `-1`), in
+/// scientific notation outside (`1e-300`, not three hundred digits).
+pub fn number(x: Real) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e15).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 fn line_note(line: &Option<usize>) -> String {
     match line {
         Some(l) => format!(" (line {l})"),
@@ -178,20 +188,24 @@ pub enum IoError {
         declared: usize,
         found: usize,
     },
-    #[error("{at}: bubble {bubble}: radius {radius} is not finite and positive")]
+    #[error("{at}: bubble {bubble}: radius {} is not finite and positive", number(*.radius))]
     BadRadius {
         at: Box<Location>,
         bubble: usize,
         radius: Real,
     },
-    #[error("{at}: bubble {bubble}: {axis} coordinate {value} is not finite")]
+    #[error("{at}: bubble {bubble}: {axis} coordinate {} is not finite", number(*.value))]
     BadCoordinate {
         at: Box<Location>,
         bubble: usize,
         axis: char,
         value: Real,
     },
-    #[error("{at}: box sides must be finite and positive, got Lx = {lx}, Ly = {ly}")]
+    #[error(
+        "{at}: box sides must be finite and positive, got Lx = {}, Ly = {}",
+        number(*.lx),
+        number(*.ly)
+    )]
     BadBox {
         at: Box<Location>,
         lx: Real,
@@ -787,8 +801,23 @@ pub(crate) fn parse_real(
     text.parse::<Real>().map_err(|_| IoError::Number {
         at: at().into(),
         field: field.to_string(),
-        text: text.to_string(),
+        text: excerpt(text),
     })
+}
+
+/// Characters of a file's text quoted in an error message; longer text is cut there.
+pub const EXCERPT_CHARS: usize = 40;
+
+/// `text` as quoted in an error message: at most [`EXCERPT_CHARS`] characters, then `…` and
+/// the full length (a line of 5000 NUL bytes must not make a 10 kB error line).
+pub(crate) fn excerpt(text: &str) -> String {
+    let n = text.chars().count();
+    if n <= EXCERPT_CHARS {
+        text.to_string()
+    } else {
+        let head: String = text.chars().take(EXCERPT_CHARS).collect();
+        format!("{head}… ({n} characters)")
+    }
 }
 
 /// Lines of a text file with their 1-based numbers, `\r` stripped.

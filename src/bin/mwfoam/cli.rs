@@ -125,9 +125,9 @@ fn output_with(s: &str, exts: &[&str], what: &str, through_ok: bool) -> Result<P
     let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("");
     let through = through_ok
         && matches!(
-        mwfoam::io::output_target(&p),
-        Ok(mwfoam::io::OutputTarget::WriteThrough(_))
-    );
+            mwfoam::io::output_target(&p),
+            Ok(mwfoam::io::OutputTarget::WriteThrough(_))
+        );
     if through || exts.iter().any(|x| ext.eq_ignore_ascii_case(x)) {
         Ok(p)
     } else {

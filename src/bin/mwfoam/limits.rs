@@ -173,12 +173,16 @@ mod tests {
         if let Some(mem) = physical_memory() {
             let too_many = (mem / BYTES_PER_BUBBLE + 1).to_string();
             if (mem / BYTES_PER_BUBBLE + 1) as usize <= MAX_BUBBLES {
-                assert!(bubbles(&too_many).unwrap_err().contains("more than this machine's"));
+                assert!(bubbles(&too_many)
+                    .unwrap_err()
+                    .contains("more than this machine's"));
             }
         }
         assert_eq!(members("64"), Ok(64));
         assert!(members("0").is_err());
-        assert!(members("1000000000000").unwrap_err().contains("at most 1000000"));
+        assert!(members("1000000000000")
+            .unwrap_err()
+            .contains("at most 1000000"));
         assert!(force_bins("1000000000").is_err());
         assert_eq!(force_bins("30"), Ok(30));
         assert!(threads("0").is_err());

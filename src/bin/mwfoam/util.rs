@@ -498,7 +498,11 @@ impl<'a> Watch<'a> {
                 self.next_line_s = t + PROGRESS_EVERY_S;
                 log!(
                     "{label}: {} {}, max net force {:.3e}{} (tolerance {:.1e}), {t:.0} s",
-                    p.iterations, self.steps, p.max_net_force, self.unit, self.tolerance
+                    p.iterations,
+                    self.steps,
+                    p.max_net_force,
+                    self.unit,
+                    self.tolerance
                 );
             }
         }

@@ -1,0 +1,559 @@
+//! Hostile but realistic use of the command line (issue 16, STRESS.md "Hostile use"): a log
+//! pipe that goes away, outputs that are devices, links or FIFOs, absurd sizes, inputs that
+//! are not files, signals outside the loops, two runs into one directory, states that are
+//! not foams, and bad values on the command line. Each test names its family.
+
+mod common;
+
+use common::{read, Scratch};
+use std::fs;
+use std::io::Read;
+use std::os::unix::fs::FileTypeExt;
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_mwfoam");
+
+fn run(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().expect("run mwfoam")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Run, expect exit `code` and a stderr containing every one of `needles`; returns stderr.
+fn exits(args: &[&str], code: i32, needles: &[&str]) -> String {
+    let o = run(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(code), "{args:?}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: {n:?} not in {err}");
+    }
+    err
+}
+
+/// A 30-bubble unjammed start at φ = 0.2 in `dir`.
+fn start(dir: &Scratch) -> std::path::PathBuf {
+    let p = dir.path("start.xyz");
+    exits(
+        &[
+            "generate",
+            "--n",
+            "30",
+            "--polydispersity",
+            "0.2",
+            "--phi",
+            "0.2",
+            "--seed",
+            "1",
+            "-o",
+            s(&p),
+        ],
+        0,
+        &[],
+    );
+    p
+}
+
+/// Spawn with stderr a pipe that is closed at once (its reader gone: every write is EPIPE).
+fn run_with_closed_stderr(args: &[&str]) -> std::process::ExitStatus {
+    let mut child = Command::new(BIN)
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn mwfoam");
+    drop(child.stderr.take());
+    child.wait().unwrap()
+}
+
+// Family 1: a closed stderr pipe never crashes or stops a run.
+
+#[test]
+fn family1_a_closed_stderr_pipe_neither_crashes_nor_stops_sweep_relax_or_ensemble() {
+    let d = Scratch::new("epipe");
+    let st = start(&d);
+    let out = d.path("sweep");
+    let status = run_with_closed_stderr(&[
+        "sweep",
+        s(&st),
+        "--from",
+        "0.2",
+        "--to",
+        "0.15",
+        "--step",
+        "0.01",
+        "-o",
+        s(&out),
+    ]);
+    assert!(status.success(), "{status}");
+    assert_eq!(read(&out.join("sweep.csv")).lines().count(), 1 + 6);
+    let relaxed = d.path("r.json");
+    let status = run_with_closed_stderr(&["relax", s(&st), "--phi", "0.15", "-o", s(&relaxed)]);
+    assert!(status.success(), "{status}");
+    assert!(read(&relaxed).contains("\"converged\": true"));
+    let ens = d.path("ens");
+    let status = run_with_closed_stderr(&[
+        "ensemble",
+        "--members",
+        "2",
+        "--n",
+        "16",
+        "--from",
+        "0.2",
+        "--to",
+        "0.18",
+        "--step",
+        "0.01",
+        "--generate-at",
+        "0.25",
+        "--snapshot",
+        "0.18",
+        "-o",
+        s(&ens),
+    ]);
+    assert!(status.success(), "{status}");
+    assert!(ens.join("member_1/final.json").exists());
+}
+
+// Family 2: -o never destroys special files; symlinks are followed.
+
+#[test]
+fn family2_outputs_write_through_devices_and_fifos_follow_links_and_refuse_the_rest() {
+    let d = Scratch::new("outputs");
+    let st = start(&d);
+    // A character device is written through and stays a device (as root, the atomic rename
+    // used to leave a regular file in place of /dev/null).
+    exits(
+        &["relax", s(&st), "--phi", "0.15", "-o", "/dev/null"],
+        0,
+        &[],
+    );
+    assert!(fs::metadata("/dev/null")
+        .unwrap()
+        .file_type()
+        .is_char_device());
+    assert!(!Path::new("/dev/null.tmp").exists());
+    exits(
+        &["relax", s(&st), "--phi", "0.15", "-o", "/dev/full"],
+        1,
+        &["/dev/full", "No space left"],
+    );
+    assert!(fs::metadata("/dev/full")
+        .unwrap()
+        .file_type()
+        .is_char_device());
+    // A symbolic link is followed: the link stays, its target gets the state.
+    let target = d.path("target.json");
+    fs::write(&target, "old").unwrap();
+    let link = d.path("link.json");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    exits(&["relax", s(&st), "--phi", "0.15", "-o", s(&link)], 0, &[]);
+    assert!(fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(read(&target).contains("mwfoam-state/1"));
+    // A link to a missing file, a directory: refused before any work, nothing written.
+    let dangling = d.path("dangling.json");
+    std::os::unix::fs::symlink(d.path("missing.json"), &dangling).unwrap();
+    exits(
+        &["relax", s(&st), "--phi", "0.15", "-o", s(&dangling)],
+        1,
+        &["symbolic link to a missing file"],
+    );
+    assert!(!d.path("missing.json").exists());
+    let dir = d.path("dir.json");
+    fs::create_dir(&dir).unwrap();
+    let err = exits(
+        &["relax", s(&st), "--phi", "0.15", "-o", s(&dir)],
+        1,
+        &["is a directory"],
+    );
+    assert!(
+        !err.contains("relax:"),
+        "refused only after the work: {err}"
+    );
+    // A FIFO is written through to its reader.
+    let fifo = d.path("pipe.json");
+    make_fifo(&fifo);
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || {
+            let mut text = String::new();
+            fs::File::open(&fifo)
+                .unwrap()
+                .read_to_string(&mut text)
+                .unwrap();
+            text
+        })
+    };
+    exits(&["relax", s(&st), "--phi", "0.15", "-o", s(&fifo)], 0, &[]);
+    assert!(reader.join().unwrap().contains("mwfoam-state/1"));
+    assert!(fs::metadata(&fifo).unwrap().file_type().is_fifo());
+}
+
+fn make_fifo(p: &Path) {
+    let c = std::ffi::CString::new(s(p)).unwrap();
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0, "mkfifo");
+}
+
+// Family 3: every size checked before allocating; bounded input reading.
+
+#[test]
+fn family3_absurd_sizes_are_refused_on_the_command_line_before_any_allocation() {
+    let d = Scratch::new("sizes");
+    let out = d.path("out");
+    let o = s(&out);
+    let gen = [
+        "generate",
+        "--polydispersity",
+        "0.2",
+        "--phi",
+        "0.2",
+        "--seed",
+        "1",
+    ];
+    let with = |extra: &[&'static str], file: &str| -> Vec<String> {
+        gen.iter()
+            .chain(extra)
+            .map(|x| x.to_string())
+            .chain(["-o".to_string(), file.to_string()])
+            .collect()
+    };
+    let xyz = format!("{o}.xyz");
+    for (args, needles) in [
+        (with(&["--n", "1000000000000"], &xyz), vec!["--n", "PB"]),
+        (with(&["--n", "100000000000"], &xyz), vec!["--n", "memory"]),
+        (with(&["--n", "0"], &xyz), vec!["--n", "at least 2"]),
+    ] {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        exits(&args, 2, &needles);
+    }
+    let cases: [(&[&str], &[&str]); 5] = [
+        (
+            &[
+                "hexagonal",
+                "--cols",
+                "1000000",
+                "--rows",
+                "1000000",
+                "-o",
+                o,
+            ],
+            &["--cols 1000000 × --rows 1000000", "memory"],
+        ),
+        (
+            &["ensemble", "--members", "1000000000000", "-o", o],
+            &["--members", "at most 1000000"],
+        ),
+        (
+            &["analyse", "ens", "--force-bins", "1000000000", "-o", o],
+            &["--force-bins", "at most 100000"],
+        ),
+        (
+            &["ensemble", "--threads", "0", "-o", o],
+            &["--threads", "at least one thread"],
+        ),
+        (
+            &["render", "x.json", "--width", "1e308", "-o", "x.svg"],
+            &["--width"],
+        ),
+    ];
+    for (args, needles) in cases {
+        exits(args, 2, needles);
+    }
+    assert!(!out.exists(), "a refused command made its output directory");
+}
+
+#[test]
+fn family3_threads_beyond_the_cores_are_clamped_with_a_note() {
+    let d = Scratch::new("threads");
+    let st = start(&d);
+    let out = d.path("r.json");
+    let err = exits(
+        &[
+            "relax",
+            s(&st),
+            "--phi",
+            "0.15",
+            "--threads",
+            "1000000",
+            "-o",
+            s(&out),
+        ],
+        0,
+        &["--threads 1000000", "using"],
+    );
+    assert!(err.contains("converged"), "{err}");
+}
+
+#[test]
+fn family3_inputs_that_are_not_regular_files_or_too_large_are_refused_unread() {
+    let d = Scratch::new("inputs");
+    let out = d.path("r.json");
+    exits(
+        &[
+            "relax",
+            "/dev/zero",
+            "--box",
+            "10",
+            "10",
+            "--phi",
+            "0.15",
+            "-o",
+            s(&out),
+        ],
+        1,
+        &["/dev/zero", "not a regular file"],
+    );
+    let fifo = d.path("in.xyz");
+    make_fifo(&fifo);
+    let t = Instant::now();
+    exits(
+        &["relax", s(&fifo), "--phi", "0.15", "-o", s(&out)],
+        1,
+        &["not a regular file"],
+    );
+    assert!(t.elapsed() < Duration::from_secs(10), "blocked on the FIFO");
+    // A sparse file above the limit: refused from its size, without reading it.
+    let big = d.path("big.xyz");
+    fs::File::create(&big)
+        .unwrap()
+        .set_len(mwfoam::io::MAX_INPUT_BYTES + 1)
+        .unwrap();
+    exits(
+        &["relax", s(&big), "--phi", "0.15", "-o", s(&out)],
+        1,
+        &["more than the 4 GiB"],
+    );
+    assert!(!out.exists());
+}
+
+// Family 4: a first SIGTERM ends any phase within about a second.
+
+fn signal(child: &std::process::Child, sig: i32) {
+    assert_eq!(unsafe { libc::kill(child.id() as i32, sig) }, 0);
+}
+
+#[test]
+fn family4_a_first_sigterm_outside_a_polling_loop_ends_the_run_within_seconds() {
+    let d = Scratch::new("signals");
+    let st = start(&d);
+    // relax finishes in well under a second, then blocks opening a FIFO nobody reads: the
+    // phase no loop polls. SIGTERM must end it (exit 143) within the grace of 1 s.
+    let fifo = d.path("blocked.json");
+    make_fifo(&fifo);
+    let mut child = Command::new(BIN)
+        .args(["relax", s(&st), "--phi", "0.15", "-o", s(&fifo)])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_secs(3));
+    assert!(child.try_wait().unwrap().is_none(), "relax did not block");
+    let t = Instant::now();
+    signal(&child, libc::SIGTERM);
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(143), "{}", stderr(&out));
+    assert!(t.elapsed() < Duration::from_secs(3), "{:?}", t.elapsed());
+    assert!(stderr(&out).contains("exiting at once"), "{}", stderr(&out));
+    // A command without a polling loop (generate --jammed: 1000 disks take many seconds)
+    // ends at the first signal at once, writing nothing.
+    let jammed = d.path("j.xyz");
+    let mut child = Command::new(BIN)
+        .args([
+            "generate",
+            "--n",
+            "1000",
+            "--polydispersity",
+            "0.2",
+            "--jammed",
+            "--seed",
+            "1",
+            "-o",
+            s(&jammed),
+        ])
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "generate --jammed ended early"
+    );
+    let t = Instant::now();
+    signal(&child, libc::SIGTERM);
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(143));
+    assert!(t.elapsed() < Duration::from_secs(1), "{:?}", t.elapsed());
+    assert!(!jammed.exists());
+}
+
+// Family 8: one run at a time into an output directory.
+
+#[test]
+fn family8_a_second_run_into_a_locked_directory_is_refused_naming_the_holder() {
+    let d = Scratch::new("lock");
+    let st = start(&d);
+    let out = d.path("sweep");
+    fs::create_dir(&out).unwrap();
+    let lock = fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(true)
+        .open(out.join(".mwfoam.lock"))
+        .unwrap();
+    lock.lock().unwrap();
+    fs::write(out.join(".mwfoam.lock"), "pid 4242: mwfoam sweep holder\n").unwrap();
+    let args = [
+        "sweep",
+        s(&st),
+        "--from",
+        "0.2",
+        "--to",
+        "0.19",
+        "--step",
+        "0.01",
+        "-o",
+        s(&out),
+    ];
+    exits(
+        &args,
+        1,
+        &[
+            "in use by another mwfoam run (pid 4242: mwfoam sweep holder)",
+            "another -o DIR",
+        ],
+    );
+    assert!(!out.join("sweep.csv").exists());
+    drop(lock);
+    exits(&args, 0, &[]);
+    let holder = read(&out.join(".mwfoam.lock"));
+    assert!(
+        holder.starts_with("pid ") && holder.contains("mwfoam sweep"),
+        "{holder}"
+    );
+}
+
+// Family 7: render checks the state it draws.
+
+#[test]
+fn family7_render_reports_inconsistent_states_and_never_writes_inf() {
+    let d = Scratch::new("render");
+    let st = start(&d);
+    let relaxed = d.path("r.json");
+    exits(
+        &["relax", s(&st), "--phi", "0.15", "-o", s(&relaxed)],
+        0,
+        &[],
+    );
+    let state: serde_json::Value = serde_json::from_str(&read(&relaxed)).unwrap();
+    let variant = |name: &str, edit: &dyn Fn(&mut serde_json::Value)| {
+        let mut v = state.clone();
+        edit(&mut v);
+        let p = d.path(name);
+        fs::write(&p, v.to_string()).unwrap();
+        p
+    };
+    let set_force = |v: &mut serde_json::Value, f: f64| {
+        v["contact_details"][0]["force"] = f.into();
+        v["contacts"][0][2] = f.into();
+    };
+    let cases = [
+        (variant("huge.json", &|v| set_force(v, 1e308)), "outline"),
+        (
+            variant("negative.json", &|v| set_force(v, -0.5)),
+            "not a finite number ≥ 0",
+        ),
+        (
+            variant("shift.json", &|v| {
+                v["contact_details"][1]["shift"] = serde_json::json!([1000, 0])
+            }),
+            "image shift (1000, 0)",
+        ),
+    ];
+    for (input, needle) in &cases {
+        let svg = input.with_extension("svg");
+        let err = exits(
+            &["render", s(input), "-o", s(&svg)],
+            0,
+            &["inconsistent state", needle],
+        );
+        let text = read(&svg);
+        assert!(text.contains("Inconsistent state"), "{err}");
+        assert!(
+            !text.contains("inf") && !text.contains("NaN"),
+            "{}",
+            input.display()
+        );
+    }
+    let svg = d.path("fine.svg");
+    let err = exits(&["render", s(&relaxed), "-o", s(&svg)], 0, &[]);
+    assert!(!err.contains("inconsistent"), "{err}");
+    assert!(!read(&svg).contains("Inconsistent state"));
+}
+
+// Family 9: bad command-line values exit 2; the extension chooses the format.
+
+#[test]
+fn family9_the_output_extension_chooses_the_format_or_is_refused() {
+    let d = Scratch::new("extensions");
+    let st = start(&d);
+    exits(
+        &["relax", s(&st), "--phi", "0.15", "-o", s(&d.path("x.xyz"))],
+        2,
+        &["--output", ".json"],
+    );
+    exits(
+        &[
+            "generate",
+            "--n",
+            "30",
+            "--polydispersity",
+            "0.2",
+            "--phi",
+            "0.2",
+            "--seed",
+            "1",
+            "-o",
+            s(&d.path("x.txt")),
+        ],
+        2,
+        &["--output", ".xyz or .extxyz or .json"],
+    );
+    exits(
+        &["render", s(&st), "-o", s(&d.path("x.png"))],
+        2,
+        &["--output", ".svg"],
+    );
+    assert!(!d.path("x.xyz").exists() && !d.path("x.txt").exists());
+}
+
+#[test]
+fn family9_long_junk_in_an_input_gives_a_short_error_line() {
+    let d = Scratch::new("junk");
+    let junk = d.file("junk.txt", &format!("{} 1 1\n2 2 1\n", "\0".repeat(5000)));
+    let err = exits(
+        &[
+            "relax",
+            s(&junk),
+            "--box",
+            "10",
+            "10",
+            "--phi",
+            "0.15",
+            "-o",
+            s(&d.path("r.json")),
+        ],
+        1,
+        &["junk.txt", "cannot parse x", "(5000 characters)"],
+    );
+    assert!(err.len() < 400, "{} bytes: {err}", err.len());
+}
