@@ -98,7 +98,12 @@ pub fn run_hexagonal(a: &HexagonalArgs) -> Result<(), CliError> {
     log!(
         "hexagonal: {} × {} lattice stepped down from the wet limit φc = {phi_c:.6} to Δφ = {} \
          by {}, scheme {}, tolerance {:e}",
-        a.cols, a.rows, a.to, a.step, params.scheme, params.tolerances.net_force
+        a.cols,
+        a.rows,
+        a.to,
+        a.step,
+        params.scheme,
+        params.tolerances.net_force
     );
     let t = Instant::now();
     let mut rows = Vec::new();
@@ -508,6 +513,13 @@ pub fn run_render(a: &RenderArgs) -> Result<(), CliError> {
     };
     if let Some(dir) = a.output.parent().filter(|d| !d.as_os_str().is_empty()) {
         ensure_dir(dir)?;
+    }
+    let problems = render::inconsistencies(&foam);
+    for p in &problems {
+        log!(
+            "mwfoam: warning: {}: inconsistent state: {p}",
+            a.input.input.display()
+        );
     }
     io::write_atomic(&a.output, render::foam_svg(&foam, &opts).as_bytes())?;
     io::write_atomic(&csv, render::foam_picture_csv(&foam).as_bytes())?;
