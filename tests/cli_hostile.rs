@@ -557,3 +557,76 @@ fn family9_long_junk_in_an_input_gives_a_short_error_line() {
     );
     assert!(err.len() < 400, "{} bytes: {err}", err.len());
 }
+
+#[test]
+fn family9_flags_that_contradict_each_other_exit_2_before_any_work() {
+    let d = Scratch::new("contradictions");
+    let st = start(&d);
+    let out = d.path("sweep");
+    exits(
+        &[
+            "sweep",
+            s(&st),
+            "--from",
+            "0.18",
+            "--to",
+            "0.17",
+            "--step",
+            "0.5",
+            "-o",
+            s(&out),
+        ],
+        2,
+        &["--step 0.5 is longer than the range", "at most 0.01"],
+    );
+    assert!(!out.exists());
+    exits(
+        &[
+            "analyse",
+            s(&out),
+            "--fit-min",
+            "0.02",
+            "--fit-max",
+            "0.01",
+            "-o",
+            s(&out),
+        ],
+        2,
+        &["--fit-min 0.02 is not below --fit-max 0.01"],
+    );
+    exits(
+        &[
+            "sweep",
+            s(&st),
+            "--from",
+            "0.2",
+            "--to",
+            "0.19",
+            "--step",
+            "0.01",
+            "-o",
+            s(&out),
+        ],
+        0,
+        &[],
+    );
+    let own = out.join("state_0.1900.json");
+    let before = read(&own);
+    exits(
+        &[
+            "sweep",
+            s(&own),
+            "--from",
+            "0.19",
+            "--to",
+            "0.18",
+            "--step",
+            "0.01",
+            "-o",
+            s(&out),
+        ],
+        2,
+        &["is a file this sweep writes into -o"],
+    );
+    assert_eq!(read(&own), before);
+}

@@ -32,13 +32,27 @@ On a cluster: run `mwfoam ensemble ... --shard I/N -o part_I` as array job I of 
 Logs and progress go to stderr, data to files (each written atomically: a file is either
 the old one or the new one, never half written). On an error the exit code is non-zero
 (1: bad input or failed run; 2: bad command line) and stderr carries
-one line naming the problem.
+one line naming the problem. A closed stderr (a log pipe whose reader has gone) loses the
+log, never the run.
+
+Outputs (-o): a regular file or a missing path is replaced atomically; a symbolic link is
+followed (the link stays, its target is replaced); a character device or FIFO (/dev/null,
+/dev/stdout, a named pipe) is written through; a directory, block device, socket or a link
+to a missing file is refused before any work. The extension of an output file chooses its
+format; any other is refused. An output directory is locked (DIR/.mwfoam.lock) while a
+command writes into it: a second run into it is refused, naming the first.
+
+Inputs are regular files of at most 4 GiB (a device or FIFO is refused). Sizes are checked
+before anything is allocated: --n at most what this machine's memory holds (about 6 kB per
+bubble), --members ≤ 10⁶, --force-bins ≤ 10⁵; --threads above the cores is clamped to them.
 
 Interrupting: `sweep`, `ensemble` and `demo` stop cleanly on SIGINT (Ctrl-C) or SIGTERM and
 at their --max-walltime: the relaxation in progress stops at its next iteration and its step
 is abandoned (an ensemble member in progress too), no new work starts, stderr says what is
 finished and how to resume, and the exit code is 130 (SIGINT), 143 (SIGTERM) or 124
-(--max-walltime). A second signal ends the process at once. Rerunning the same command into
+(--max-walltime). A second signal ends the process at once, and so does a first one that
+no loop sees within a second (while reading, writing or analysing; in the other commands at
+once). Rerunning the same command into
 the same -o DIR resumes where it stopped, to results byte-identical to an uninterrupted run
 (except wall-time columns). `relax` stops the same way and writes the state it reached
 (converged = false, stop = interrupted), from which a new `relax` continues.
@@ -163,9 +177,72 @@ impl Command {
     /// The checks that involve several flags (each flag alone is checked by its value
     /// parser): a failure is a bad command line (exit code 2).
     pub fn check(&self) -> Result<(), String> {
-        if let Command::Hexagonal(a) = self {
-            crate::limits::check_bubbles(a.cols as u128 * a.rows as u128)
-                .map_err(|e| format!("--cols {} × --rows {}: {e}", a.cols, a.rows))?;
+        match self {
+            Command::Hexagonal(a) => {
+                crate::limits::check_bubbles(a.cols as u128 * a.rows as u128)
+                    .map_err(|e| format!("--cols {} × --rows {}: {e}", a.cols, a.rows))?;
+            }
+            Command::Sweep(a) => {
+                check_step(a.from, a.to, a.step)?;
+                check_input_outside(&a.input.input, &a.output)?;
+            }
+            Command::Ensemble(a) => {
+                check_step(a.from, a.to, a.step)?;
+                a.analysis.check()?;
+            }
+            Command::Merge(a) => a.analysis.check()?,
+            Command::Analyse(a) => a.analysis.check()?,
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+/// A sweep from `from` to `to` (different) needs a step no longer than the range: a longer
+/// one would do the first φ only.
+fn check_step(from: f64, to: f64, step: f64) -> Result<(), String> {
+    let span = (to - from).abs();
+    if span > 0.0 && step > span * (1.0 + 1e-9) {
+        return Err(format!(
+            "--step {step} is longer than the range --from {from} --to {to} ({}): the sweep \
+             would do only φ = {from}; give a step of at most {}",
+            crate::util::round_text(span),
+            crate::util::round_text(span)
+        ));
+    }
+    Ok(())
+}
+
+/// A sweep's input must not be one of the files it writes into its output directory
+/// (`state_<φ>.json`, `sweep.json`, `sweep.csv`): it would be overwritten, and a rerun
+/// could no longer resume.
+fn check_input_outside(input: &std::path::Path, dir: &std::path::Path) -> Result<(), String> {
+    let (Ok(input_abs), Ok(dir_abs)) = (std::fs::canonicalize(input), std::fs::canonicalize(dir))
+    else {
+        return Ok(());
+    };
+    let name = input_abs.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    let written = name.starts_with("state_") || name == "sweep.json" || name == "sweep.csv";
+    if input_abs.parent() == Some(dir_abs.as_path()) && written {
+        return Err(format!(
+            "the input {} is a file this sweep writes into -o {}: copy it out of the \
+             directory first, or give another -o DIR",
+            input.display(),
+            dir.display()
+        ));
+    }
+    Ok(())
+}
+
+impl AnalysisArgs {
+    /// The power-law fit range must not be empty.
+    fn check(&self) -> Result<(), String> {
+        if let (Some(lo), Some(hi)) = (self.fit_min, self.fit_max) {
+            if lo >= hi {
+                return Err(format!(
+                    "--fit-min {lo} is not below --fit-max {hi}: the fit range is empty"
+                ));
+            }
         }
         Ok(())
     }
@@ -192,7 +269,8 @@ pub struct SolveArgs {
     /// Iteration cap per relaxation (FIRE steps or paper iterations).
     #[arg(long, default_value_t = 200_000, value_name = "K")]
     pub max_iterations: usize,
-    /// Worker threads (default: all cores). A relaxation of 16 384 bubbles or more shares
+    /// Worker threads (default: all cores; more than the cores are clamped to them). A
+    /// relaxation of 16 384 bubbles or more shares
     /// them (the per-bubble blocks of eq. 10 are built and applied in parallel); a smaller
     /// one runs on one thread, where a second core costs more than it gives (BENCHMARKS.md,
     /// "Threads"). Results never depend on this number.
@@ -274,7 +352,8 @@ Examples:
   mwfoam generate --n 10000 --polydispersity 0.2 --phi 0.14 --packed --seed 1 -o packed.xyz")
 )]
 pub struct GenerateArgs {
-    /// Number of bubbles N (≥ 2).
+    /// Number of bubbles N (≥ 2, and at most what this machine's memory holds at about 6 kB
+    /// per bubble).
     #[arg(long, value_name = "N", value_parser = crate::limits::bubbles)]
     pub n: usize,
     /// Target polydispersity P = std(R)/⟨R⟩ (coefficient of variation), in [0, 1).
@@ -483,7 +562,7 @@ pub struct AnalysisArgs {
     /// (at the largest Δφ only the members with the highest φc contribute).
     #[arg(long, default_value_t = 0.5, value_parser = fraction, value_name = "F")]
     pub min_bin_fraction: f64,
-    /// Bins of the contact-force histogram.
+    /// Bins of the contact-force histogram (1 to 10⁵).
     #[arg(long, default_value_t = 30, value_name = "B", value_parser = crate::limits::force_bins)]
     pub force_bins: usize,
 }
@@ -575,7 +654,7 @@ Examples:
   mwfoam ensemble --seed 1 --max-walltime 23h30m -o ens (again to go on)")
 )]
 pub struct EnsembleArgs {
-    /// Number of members M (foams).
+    /// Number of members M (foams; 1 to 10⁶).
     #[arg(long, default_value_t = 1000, value_name = "M", value_parser = crate::limits::members)]
     pub members: usize,
     /// Bubbles per foam N.
@@ -717,7 +796,7 @@ Example:
 pub struct RenderArgs {
     #[command(flatten)]
     pub input: InputArgs,
-    /// Picture width in pixels.
+    /// Picture width in pixels (at most 10⁵).
     #[arg(long, default_value_t = 800.0, value_parser = crate::limits::width, value_name = "PX")]
     pub width: f64,
     /// Do not draw the contact-force network.
@@ -840,7 +919,7 @@ pub struct DemoArgs {
     /// Output directory.
     #[arg(short = 'o', long = "output", value_name = "DIR")]
     pub output: PathBuf,
-    /// Number of ensemble members (foams).
+    /// Number of ensemble members (foams; 1 to 10⁶).
     #[arg(long, default_value_t = 16, value_name = "M", value_parser = crate::limits::members)]
     pub members: usize,
     /// Bubbles per foam.
@@ -855,7 +934,8 @@ pub struct DemoArgs {
     /// Sweep step |Δφ| (0.18 → 0.12).
     #[arg(long, value_name = "S", default_value_t = 0.001, value_parser = positive)]
     pub step: f64,
-    /// Worker threads (default: all cores); results do not depend on it.
+    /// Worker threads (default: all cores; more are clamped to the cores); results do not
+    /// depend on it.
     #[arg(long, value_name = "T", value_parser = crate::limits::threads)]
     pub threads: Option<usize>,
 }

@@ -52,7 +52,7 @@ fn main() -> ExitCode {
         },
     };
     if let Err(e) = cli.command.check() {
-        log!("mwfoam: {e} (see --help)");
+        log!("mwfoam: error: {e} (see --help)");
         return ExitCode::from(2);
     }
     let lock = match prepare_output(&cli.command) {

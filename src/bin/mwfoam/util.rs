@@ -315,6 +315,13 @@ impl From<IoError> for CliError {
     }
 }
 
+/// A difference of liquid fractions as text without rounding noise (`0.01`, not
+/// `0.009999999999999981`): 12 significant decimals, trailing zeros dropped.
+pub fn round_text(x: f64) -> String {
+    let t = format!("{:.12}", x);
+    t.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 /// `s` on one line: line breaks and runs of whitespace become single spaces.
 pub fn single_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
