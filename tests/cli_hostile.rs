@@ -630,3 +630,47 @@ fn family9_flags_that_contradict_each_other_exit_2_before_any_work() {
     );
     assert_eq!(read(&own), before);
 }
+
+#[test]
+fn family9_relax_advice_for_plain_text_carries_the_box() {
+    let d = Scratch::new("advice");
+    let st = start(&d);
+    let xyz = read(&st);
+    let lattice = xyz.lines().nth(1).unwrap();
+    let lx = lattice
+        .split('"')
+        .nth(1)
+        .unwrap()
+        .split_whitespace()
+        .next()
+        .unwrap();
+    let text: String = xyz
+        .lines()
+        .skip(2)
+        .map(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            format!("{} {} {}\n", f[1], f[2], f[4])
+        })
+        .collect();
+    let txt = d.file("start.txt", &text);
+    let out = d.path("t.json");
+    let err = exits(
+        &[
+            "relax",
+            s(&txt),
+            "--box",
+            lx,
+            lx,
+            "--phi",
+            "0.1",
+            "-o",
+            s(&out),
+        ],
+        0,
+        &["Compress in steps instead"],
+    );
+    assert!(
+        err.contains(&format!("`mwfoam sweep {} --box {lx} {lx} --from", s(&txt))),
+        "{err}"
+    );
+}
