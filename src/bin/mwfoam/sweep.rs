@@ -522,9 +522,13 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
             log!(
                 "relax: the start is at φ = {phi_start:.4}; compressed to {} in one affine step, \
                  overlaps beyond what eq. (10) allows remain. Compress in steps instead: \
-                 `mwfoam sweep {} --from {:.2} --to {} --step 0.01 -o DIR`",
+                 `mwfoam sweep {}{} --from {:.2} --to {} --step 0.01 -o DIR`",
                 a.phi,
                 a.input.input.display(),
+                a.input
+                    .box_sides
+                    .as_ref()
+                    .map_or(String::new(), |b| format!(" --box {} {}", b[0], b[1])),
                 phi_start - 0.01,
                 a.phi
             );
