@@ -478,6 +478,7 @@ fn family7_render_reports_inconsistent_states_and_never_writes_inf() {
             }),
             "image shift (1000, 0)",
         ),
+        (variant("far.json", &|v| add_far_contact(v)), "R0 apart"),
     ];
     for (input, needle) in &cases {
         let svg = input.with_extension("svg");
@@ -498,6 +499,44 @@ fn family7_render_reports_inconsistent_states_and_never_writes_inf() {
     let err = exits(&["render", s(&relaxed), "-o", s(&svg)], 0, &[]);
     assert!(!err.contains("inconsistent"), "{err}");
     assert!(!read(&svg).contains("Inconsistent state"));
+}
+
+/// Add a contact between bubble 0 and the bubble farthest from it (minimum image).
+fn add_far_contact(v: &mut serde_json::Value) {
+    let pos = v["positions"].as_array().unwrap().clone();
+    let l: Vec<f64> = v["box"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let xy = |k: usize| (pos[k][0].as_f64().unwrap(), pos[k][1].as_f64().unwrap());
+    let (x0, y0) = xy(0);
+    let dist = |k: usize| {
+        let (x, y) = xy(k);
+        let (dx, dy) = (x - x0, y - y0);
+        let (dx, dy) = (
+            dx - l[0] * (dx / l[0]).round(),
+            dy - l[1] * (dy / l[1]).round(),
+        );
+        dx.hypot(dy)
+    };
+    let far = (1..pos.len())
+        .max_by(|&a, &b| dist(a).total_cmp(&dist(b)))
+        .unwrap();
+    assert!(dist(far) > 4.0);
+    v["contact_details"]
+        .as_array_mut()
+        .unwrap()
+        .push(serde_json::json!(
+            {"i": 0, "j": far, "shift": [0, 0], "force": 0.05, "x_ij": 0.001, "x_ji": 0.001}
+        ));
+    v["contacts"]
+        .as_array_mut()
+        .unwrap()
+        .push(serde_json::json!([0, far, 0.05]));
+    let n = v["n_contacts"].as_u64().unwrap();
+    v["n_contacts"] = (n + 1).into();
 }
 
 // Family 9: bad command-line values exit 2; the extension chooses the format.
@@ -673,4 +712,94 @@ fn family9_relax_advice_for_plain_text_carries_the_box() {
         err.contains(&format!("`mwfoam sweep {} --box {lx} {lx} --from", s(&txt))),
         "{err}"
     );
+}
+
+#[test]
+fn family8_two_ensembles_into_one_directory_the_second_is_refused_while_the_first_runs() {
+    let d = Scratch::new("race");
+    let ens = d.path("ens");
+    let args = [
+        "ensemble",
+        "--members",
+        "64",
+        "--n",
+        "30",
+        "--from",
+        "0.2",
+        "--to",
+        "0.15",
+        "--step",
+        "0.005",
+        "--threads",
+        "1",
+        "-o",
+        s(&ens),
+    ];
+    let mut first = Command::new(BIN)
+        .args(args)
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let lock = ens.join(".mwfoam.lock");
+    let t = Instant::now();
+    while !fs::read_to_string(&lock).is_ok_and(|h| h.contains("mwfoam ensemble")) {
+        assert!(t.elapsed() < Duration::from_secs(20), "no lock taken");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let second = run(&args);
+    let running = first.try_wait().unwrap().is_none();
+    signal(&first, libc::SIGTERM);
+    let status = first.wait().unwrap();
+    assert!(
+        running,
+        "the first ensemble ended before the second started"
+    );
+    assert_eq!(second.status.code(), Some(1), "{}", stderr(&second));
+    let err = stderr(&second);
+    assert!(
+        err.contains(&format!("in use by another mwfoam run (pid {}", first.id())),
+        "{err}"
+    );
+    assert_eq!(status.code(), Some(143));
+}
+
+/// Slow (a 10⁴-bubble packed start, then its relaxation): run with
+/// `cargo test --release --test cli_hostile -- --ignored`.
+#[test]
+#[ignore = "slow: cargo test --release --test cli_hostile -- --ignored"]
+fn family4_a_first_sigterm_stops_a_large_relaxation_within_about_a_second() {
+    let d = Scratch::new("large");
+    let st = d.path("packed.xyz");
+    exits(
+        &[
+            "generate",
+            "--n",
+            "10000",
+            "--polydispersity",
+            "0.2",
+            "--phi",
+            "0.14",
+            "--packed",
+            "--seed",
+            "1",
+            "-o",
+            s(&st),
+        ],
+        0,
+        &[],
+    );
+    let out = d.path("relaxed.json");
+    let mut child = Command::new(BIN)
+        .args(["relax", s(&st), "--phi", "0.14", "-o", s(&out)])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_secs(5));
+    assert!(child.try_wait().unwrap().is_none(), "relax ended early");
+    let t = Instant::now();
+    signal(&child, libc::SIGTERM);
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(143), "{}", stderr(&o));
+    assert!(t.elapsed() < Duration::from_secs(2), "{:?}", t.elapsed());
+    assert!(read(&out).contains("\"stop\": \"interrupted\""));
 }
