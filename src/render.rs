@@ -134,7 +134,8 @@ pub fn inconsistencies(foam: &Foam) -> Vec<String> {
         }
         let d = bx.displacement(pos[i], pos[j], cs.shift[c]).length();
         let reach = radii[i] + radii[j];
-        if !(d <= CONTACT_REACH * reach) {
+        let within = d <= CONTACT_REACH * reach;
+        if !within {
             let sh = cs.shift[c];
             let shift = if sh.x.abs() > 1 || sh.y.abs() > 1 {
                 format!(" through the image shift ({}, {}) boxes", sh.x, sh.y)

@@ -5,27 +5,15 @@
 
 mod common;
 
-use common::{read, Scratch};
+use common::{arg as s, read, run_mwfoam as run, stderr_text as stderr, Scratch};
 use std::fs;
 use std::io::Read;
 use std::os::unix::fs::FileTypeExt;
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 const BIN: &str = env!("CARGO_BIN_EXE_mwfoam");
-
-fn run(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("run mwfoam")
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// Run, expect exit `code` and a stderr containing every one of `needles`; returns stderr.
 fn exits(args: &[&str], code: i32, needles: &[&str]) -> String {
@@ -38,26 +26,27 @@ fn exits(args: &[&str], code: i32, needles: &[&str]) -> String {
     err
 }
 
+/// `generate` of a 30-bubble unjammed start at φ = 0.2 into `out`.
+fn generate_args(out: &str) -> Vec<&str> {
+    vec![
+        "generate",
+        "--n",
+        "30",
+        "--polydispersity",
+        "0.2",
+        "--phi",
+        "0.2",
+        "--seed",
+        "1",
+        "-o",
+        out,
+    ]
+}
+
 /// A 30-bubble unjammed start at φ = 0.2 in `dir`.
 fn start(dir: &Scratch) -> std::path::PathBuf {
     let p = dir.path("start.xyz");
-    exits(
-        &[
-            "generate",
-            "--n",
-            "30",
-            "--polydispersity",
-            "0.2",
-            "--phi",
-            "0.2",
-            "--seed",
-            "1",
-            "-o",
-            s(&p),
-        ],
-        0,
-        &[],
-    );
+    exits(&generate_args(s(&p)), 0, &[]);
     p
 }
 
@@ -342,6 +331,23 @@ fn signal(child: &std::process::Child, sig: i32) {
     assert_eq!(unsafe { libc::kill(child.id() as i32, sig) }, 0);
 }
 
+/// Start mwfoam, check it still runs after `wait`, send SIGTERM; its output and how long it
+/// took to end after the signal.
+fn sigterm_after(args: &[&str], wait: Duration) -> (std::process::Output, Duration) {
+    let child = Command::new(BIN)
+        .args(args)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(wait);
+    let mut child = child;
+    assert!(child.try_wait().unwrap().is_none(), "{args:?} ended early");
+    let t = Instant::now();
+    signal(&child, libc::SIGTERM);
+    let out = child.wait_with_output().unwrap();
+    (out, t.elapsed())
+}
+
 #[test]
 fn family4_a_first_sigterm_outside_a_polling_loop_ends_the_run_within_seconds() {
     let d = Scratch::new("signals");
@@ -350,24 +356,18 @@ fn family4_a_first_sigterm_outside_a_polling_loop_ends_the_run_within_seconds() 
     // phase no loop polls. SIGTERM must end it (exit 143) within the grace of 1 s.
     let fifo = d.path("blocked.json");
     make_fifo(&fifo);
-    let mut child = Command::new(BIN)
-        .args(["relax", s(&st), "--phi", "0.15", "-o", s(&fifo)])
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_secs(3));
-    assert!(child.try_wait().unwrap().is_none(), "relax did not block");
-    let t = Instant::now();
-    signal(&child, libc::SIGTERM);
-    let out = child.wait_with_output().unwrap();
+    let (out, took) = sigterm_after(
+        &["relax", s(&st), "--phi", "0.15", "-o", s(&fifo)],
+        Duration::from_secs(3),
+    );
     assert_eq!(out.status.code(), Some(143), "{}", stderr(&out));
-    assert!(t.elapsed() < Duration::from_secs(3), "{:?}", t.elapsed());
+    assert!(took < Duration::from_secs(3), "{took:?}");
     assert!(stderr(&out).contains("exiting at once"), "{}", stderr(&out));
     // A command without a polling loop (generate --jammed: 1000 disks take many seconds)
     // ends at the first signal at once, writing nothing.
     let jammed = d.path("j.xyz");
-    let mut child = Command::new(BIN)
-        .args([
+    let (out, took) = sigterm_after(
+        &[
             "generate",
             "--n",
             "1000",
@@ -378,20 +378,11 @@ fn family4_a_first_sigterm_outside_a_polling_loop_ends_the_run_within_seconds() 
             "1",
             "-o",
             s(&jammed),
-        ])
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(500));
-    assert!(
-        child.try_wait().unwrap().is_none(),
-        "generate --jammed ended early"
+        ],
+        Duration::from_millis(500),
     );
-    let t = Instant::now();
-    signal(&child, libc::SIGTERM);
-    let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(143));
-    assert!(t.elapsed() < Duration::from_secs(1), "{:?}", t.elapsed());
+    assert_eq!(out.status.code(), Some(143), "{}", stderr(&out));
+    assert!(took < Duration::from_secs(1), "{took:?}");
     assert!(!jammed.exists());
 }
 
@@ -551,19 +542,7 @@ fn family9_the_output_extension_chooses_the_format_or_is_refused() {
         &["--output", ".json"],
     );
     exits(
-        &[
-            "generate",
-            "--n",
-            "30",
-            "--polydispersity",
-            "0.2",
-            "--phi",
-            "0.2",
-            "--seed",
-            "1",
-            "-o",
-            s(&d.path("x.txt")),
-        ],
+        &generate_args(s(&d.path("x.txt"))),
         2,
         &["--output", ".xyz or .extxyz or .json"],
     );
@@ -789,17 +768,11 @@ fn family4_a_first_sigterm_stops_a_large_relaxation_within_about_a_second() {
         &[],
     );
     let out = d.path("relaxed.json");
-    let mut child = Command::new(BIN)
-        .args(["relax", s(&st), "--phi", "0.14", "-o", s(&out)])
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_secs(5));
-    assert!(child.try_wait().unwrap().is_none(), "relax ended early");
-    let t = Instant::now();
-    signal(&child, libc::SIGTERM);
-    let o = child.wait_with_output().unwrap();
+    let (o, took) = sigterm_after(
+        &["relax", s(&st), "--phi", "0.14", "-o", s(&out)],
+        Duration::from_secs(5),
+    );
     assert_eq!(o.status.code(), Some(143), "{}", stderr(&o));
-    assert!(t.elapsed() < Duration::from_secs(2), "{:?}", t.elapsed());
+    assert!(took < Duration::from_secs(2), "{took:?}");
     assert!(read(&out).contains("\"stop\": \"interrupted\""));
 }

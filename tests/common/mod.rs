@@ -59,3 +59,21 @@ pub fn without_wall(csv: &str) -> String {
         })
         .collect()
 }
+
+/// Run the mwfoam binary of this build with `args`, collecting its output.
+pub fn run_mwfoam(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_mwfoam"))
+        .args(args)
+        .output()
+        .expect("run mwfoam")
+}
+
+/// A path as a command-line argument (the scratch paths are UTF-8).
+pub fn arg(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The stderr of a finished run, as text.
+pub fn stderr_text(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
