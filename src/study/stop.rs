@@ -3,7 +3,7 @@
 //! before every step and the relaxation in progress polls it every iteration.
 
 use std::fmt;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -63,6 +63,8 @@ const TERMINATED: usize = 2;
 #[derive(Debug, Clone, Default)]
 pub struct Stop {
     flag: Arc<AtomicUsize>,
+    /// Set when [`Stop::cause`] has reported a request: a loop is stopping cleanly.
+    seen: Arc<AtomicBool>,
     deadline: Option<(Instant, Duration)>,
 }
 
@@ -102,12 +104,22 @@ impl Stop {
         Some((Arc::clone(&self.flag), value))
     }
 
+    /// Whether a loop has seen a request through [`Stop::cause`] (and is stopping cleanly):
+    /// for a watchdog that ends a process whose request nobody polls.
+    pub fn seen(&self) -> bool {
+        self.seen.load(Ordering::SeqCst)
+    }
+
     /// Why the study must stop now, if it must (a request before the wall-time limit).
     pub fn cause(&self) -> Option<StopCause> {
-        match self.flag.load(Ordering::SeqCst) {
-            0 => {}
-            TERMINATED => return Some(StopCause::Terminate),
-            _ => return Some(StopCause::Interrupt),
+        let requested = match self.flag.load(Ordering::SeqCst) {
+            0 => None,
+            TERMINATED => Some(StopCause::Terminate),
+            _ => Some(StopCause::Interrupt),
+        };
+        if requested.is_some() {
+            self.seen.store(true, Ordering::SeqCst);
+            return requested;
         }
         match self.deadline {
             Some((start, limit)) if start.elapsed() >= limit => Some(StopCause::Walltime(limit)),
@@ -150,7 +162,9 @@ mod tests {
         let s = Stop::new();
         let c = s.clone();
         c.terminate();
+        assert!(!s.seen(), "not seen before a loop asks");
         assert_eq!(s.cause(), Some(StopCause::Terminate));
+        assert!(c.seen(), "clones share what was seen");
         s.interrupt();
         assert_eq!(c.cause(), Some(StopCause::Interrupt));
         let (flag, v) = Stop::new().handler_flag(StopCause::Terminate).unwrap();

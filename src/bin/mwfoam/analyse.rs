@@ -24,14 +24,14 @@ pub fn write_and_tell(
     out: &Path,
 ) -> Result<AnalysisOutcome, CliError> {
     let o = study::write_analysis(data, &settings(a), out)?;
-    eprintln!("analyse: {}", o.summary_line());
+    log!("analyse: {}", o.summary_line());
     Ok(o)
 }
 
 pub fn run(a: &AnalyseArgs) -> Result<(), CliError> {
     let data = study::load(&a.inputs, a.partial)?;
     let o = study::write_analysis(&data, &settings(&a.analysis), &a.output)?;
-    eprintln!(
+    log!(
         "analyse: {} → {}",
         o.summary_line(),
         a.output.join("analysis.md").display()

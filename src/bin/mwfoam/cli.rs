@@ -32,13 +32,27 @@ On a cluster: run `mwfoam ensemble ... --shard I/N -o part_I` as array job I of 
 Logs and progress go to stderr, data to files (each written atomically: a file is either
 the old one or the new one, never half written). On an error the exit code is non-zero
 (1: bad input or failed run; 2: bad command line) and stderr carries
-one line naming the problem.
+one line naming the problem. A closed stderr (a log pipe whose reader has gone) loses the
+log, never the run.
+
+Outputs (-o): a regular file or a missing path is replaced atomically; a symbolic link is
+followed (the link stays, its target is replaced); a character device or FIFO (/dev/null,
+/dev/stdout, a named pipe) is written through; a directory, block device, socket or a link
+to a missing file is refused before any work. The extension of an output file chooses its
+format; any other is refused. An output directory is locked (DIR/.mwfoam.lock) while a
+command writes into it: a second run into it is refused, naming the first.
+
+Inputs are regular files of at most 4 GiB (a device or FIFO is refused). Sizes are checked
+before anything is allocated: --n at most what this machine's memory holds (about 6 kB per
+bubble), --members ≤ 10⁶, --force-bins ≤ 10⁵; --threads above the cores is clamped to them.
 
 Interrupting: `sweep`, `ensemble` and `demo` stop cleanly on SIGINT (Ctrl-C) or SIGTERM and
 at their --max-walltime: the relaxation in progress stops at its next iteration and its step
 is abandoned (an ensemble member in progress too), no new work starts, stderr says what is
 finished and how to resume, and the exit code is 130 (SIGINT), 143 (SIGTERM) or 124
-(--max-walltime). A second signal ends the process at once. Rerunning the same command into
+(--max-walltime). A second signal ends the process at once, and so does a first one that
+no loop sees within a second (while reading, writing or analysing; in the other commands at
+once). Rerunning the same command into
 the same -o DIR resumes where it stopped, to results byte-identical to an uninterrupted run
 (except wall-time columns). `relax` stops the same way and writes the state it reached
 (converged = false, stop = interrupted), from which a new `relax` continues.
@@ -116,6 +130,124 @@ fn polydispersity(s: &str) -> Result<f64, String> {
     }
 }
 
+/// An output path whose extension is one of `exts` (case-insensitive): the extension chooses
+/// the format, so any other is refused rather than written in a format it does not name. A
+/// character device or FIFO (`/dev/null`, `/dev/stdout`, a named pipe) is written through
+/// in the first format ([`mwfoam::io::write_atomic`]) if `through_ok`.
+fn output_with(s: &str, exts: &[&str], what: &str, through_ok: bool) -> Result<PathBuf, String> {
+    let p = PathBuf::from(s);
+    let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let through = through_ok
+        && matches!(
+            mwfoam::io::output_target(&p),
+            Ok(mwfoam::io::OutputTarget::WriteThrough(_))
+        );
+    if through || exts.iter().any(|x| ext.eq_ignore_ascii_case(x)) {
+        Ok(p)
+    } else {
+        let list: Vec<String> = exts.iter().map(|x| format!(".{x}")).collect();
+        Err(format!(
+            "{s:?}: the extension chooses the format; {what} is written as {}",
+            list.join(" or ")
+        ))
+    }
+}
+
+/// `relax -o`: a JSON state.
+fn state_output(s: &str) -> Result<PathBuf, String> {
+    output_with(s, &["json"], "the relaxed state", true)
+}
+
+/// `generate -o`: extended XYZ or a JSON state.
+fn configuration_output(s: &str) -> Result<PathBuf, String> {
+    output_with(
+        s,
+        &["xyz", "extxyz", "json"],
+        "a configuration (extended XYZ, or an mwfoam JSON state)",
+        true,
+    )
+}
+
+/// `render -o`: an SVG picture (a regular file: its two CSV files are written beside it).
+fn picture_output(s: &str) -> Result<PathBuf, String> {
+    output_with(s, &["svg"], "the picture", false)
+}
+
+impl Command {
+    /// The checks that involve several flags (each flag alone is checked by its value
+    /// parser): a failure is a bad command line (exit code 2).
+    pub fn check(&self) -> Result<(), String> {
+        match self {
+            Command::Hexagonal(a) => {
+                crate::limits::check_bubbles(a.cols as u128 * a.rows as u128)
+                    .map_err(|e| format!("--cols {} × --rows {}: {e}", a.cols, a.rows))?;
+            }
+            Command::Sweep(a) => {
+                check_step(a.from, a.to, a.step)?;
+                check_input_outside(&a.input.input, &a.output)?;
+            }
+            Command::Ensemble(a) => {
+                check_step(a.from, a.to, a.step)?;
+                a.analysis.check()?;
+            }
+            Command::Merge(a) => a.analysis.check()?,
+            Command::Analyse(a) => a.analysis.check()?,
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+/// A sweep from `from` to `to` (different) needs a step no longer than the range: a longer
+/// one would do the first φ only.
+fn check_step(from: f64, to: f64, step: f64) -> Result<(), String> {
+    let span = (to - from).abs();
+    if span > 0.0 && step > span * (1.0 + 1e-9) {
+        return Err(format!(
+            "--step {step} is longer than the range --from {from} --to {to} ({}): the sweep \
+             would do only φ = {from}; give a step of at most {}",
+            crate::util::round_text(span),
+            crate::util::round_text(span)
+        ));
+    }
+    Ok(())
+}
+
+/// A sweep's input must not be one of the files it writes into its output directory
+/// (`state_<φ>.json`, `sweep.json`, `sweep.csv`): it would be overwritten, and a rerun
+/// could no longer resume.
+fn check_input_outside(input: &std::path::Path, dir: &std::path::Path) -> Result<(), String> {
+    let (Ok(input_abs), Ok(dir_abs)) = (std::fs::canonicalize(input), std::fs::canonicalize(dir))
+    else {
+        return Ok(());
+    };
+    let name = input_abs.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    let written = name.starts_with("state_") || name == "sweep.json" || name == "sweep.csv";
+    if input_abs.parent() == Some(dir_abs.as_path()) && written {
+        return Err(format!(
+            "the input {} is a file this sweep writes into -o {}: copy it out of the \
+             directory first, or give another -o DIR",
+            input.display(),
+            dir.display()
+        ));
+    }
+    Ok(())
+}
+
+impl AnalysisArgs {
+    /// The power-law fit range must not be empty.
+    fn check(&self) -> Result<(), String> {
+        if let (Some(lo), Some(hi)) = (self.fit_min, self.fit_max) {
+            if lo >= hi {
+                return Err(format!(
+                    "--fit-min {lo} is not below --fit-max {hi}: the fit range is empty"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 fn scheme(s: &str) -> Result<Scheme, String> {
     s.parse()
 }
@@ -137,11 +269,12 @@ pub struct SolveArgs {
     /// Iteration cap per relaxation (FIRE steps or paper iterations).
     #[arg(long, default_value_t = 200_000, value_name = "K")]
     pub max_iterations: usize,
-    /// Worker threads (default: all cores). A relaxation of 16 384 bubbles or more shares
+    /// Worker threads (default: all cores; more than the cores are clamped to them). A
+    /// relaxation of 16 384 bubbles or more shares
     /// them (the per-bubble blocks of eq. 10 are built and applied in parallel); a smaller
     /// one runs on one thread, where a second core costs more than it gives (BENCHMARKS.md,
     /// "Threads"). Results never depend on this number.
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", value_parser = crate::limits::threads)]
     pub threads: Option<usize>,
 }
 
@@ -219,8 +352,9 @@ Examples:
   mwfoam generate --n 10000 --polydispersity 0.2 --phi 0.14 --packed --seed 1 -o packed.xyz")
 )]
 pub struct GenerateArgs {
-    /// Number of bubbles N (≥ 2).
-    #[arg(long, value_name = "N")]
+    /// Number of bubbles N (≥ 2, and at most what this machine's memory holds at about 6 kB
+    /// per bubble).
+    #[arg(long, value_name = "N", value_parser = crate::limits::bubbles)]
     pub n: usize,
     /// Target polydispersity P = std(R)/⟨R⟩ (coefficient of variation), in [0, 1).
     #[arg(long, value_name = "P", value_parser = polydispersity)]
@@ -243,8 +377,9 @@ pub struct GenerateArgs {
     /// jammed foam at φ down to 0.13 (relax it at the same φ), without sweeping down from 0.17.
     #[arg(long, requires = "phi", conflicts_with = "jammed")]
     pub packed: bool,
-    /// Output file: extended XYZ (`.xyz`), or an mwfoam JSON state (`.json`).
-    #[arg(short = 'o', long = "output", value_name = "OUT.xyz")]
+    /// Output file: extended XYZ (`.xyz`, `.extxyz`), or an mwfoam JSON state (`.json`); any
+    /// other extension is refused.
+    #[arg(short = 'o', long = "output", value_name = "OUT.xyz", value_parser = configuration_output)]
     pub output: PathBuf,
 }
 
@@ -285,8 +420,8 @@ pub struct RelaxArgs {
     pub phi: f64,
     #[command(flatten)]
     pub solve: SolveArgs,
-    /// Output JSON state.
-    #[arg(short = 'o', long = "output", value_name = "OUT.json")]
+    /// Output JSON state (`.json`; any other extension is refused).
+    #[arg(short = 'o', long = "output", value_name = "OUT.json", value_parser = state_output)]
     pub output: PathBuf,
 }
 
@@ -416,8 +551,8 @@ pub struct AnalysisArgs {
     /// (at the largest Δφ only the members with the highest φc contribute).
     #[arg(long, default_value_t = 0.5, value_parser = fraction, value_name = "F")]
     pub min_bin_fraction: f64,
-    /// Bins of the contact-force histogram.
-    #[arg(long, default_value_t = 30, value_name = "B")]
+    /// Bins of the contact-force histogram (1 to 10⁵).
+    #[arg(long, default_value_t = 30, value_name = "B", value_parser = crate::limits::force_bins)]
     pub force_bins: usize,
 }
 
@@ -508,11 +643,11 @@ Examples:
   mwfoam ensemble --seed 1 --max-walltime 23h30m -o ens (again to go on)")
 )]
 pub struct EnsembleArgs {
-    /// Number of members M (foams).
-    #[arg(long, default_value_t = 1000, value_name = "M")]
+    /// Number of members M (foams; 1 to 10⁶).
+    #[arg(long, default_value_t = 1000, value_name = "M", value_parser = crate::limits::members)]
     pub members: usize,
     /// Bubbles per foam N.
-    #[arg(long, default_value_t = 100, value_name = "N")]
+    #[arg(long, default_value_t = 100, value_name = "N", value_parser = crate::limits::bubbles)]
     pub n: usize,
     /// Polydispersity P = std(R)/⟨R⟩ (coefficient of variation).
     #[arg(long, default_value_t = 0.21, value_name = "P", value_parser = polydispersity)]
@@ -650,8 +785,8 @@ Example:
 pub struct RenderArgs {
     #[command(flatten)]
     pub input: InputArgs,
-    /// Picture width in pixels.
-    #[arg(long, default_value_t = 800.0, value_parser = positive, value_name = "PX")]
+    /// Picture width in pixels (at most 10⁵).
+    #[arg(long, default_value_t = 800.0, value_parser = crate::limits::width, value_name = "PX")]
     pub width: f64,
     /// Do not draw the contact-force network.
     #[arg(long)]
@@ -662,8 +797,8 @@ pub struct RenderArgs {
     /// Title line (default: "Morse–Witten foam").
     #[arg(long, value_name = "TEXT")]
     pub title: Option<String>,
-    /// Output SVG.
-    #[arg(short = 'o', long = "output", value_name = "PICTURE.svg")]
+    /// Output SVG (`.svg`; any other extension is refused).
+    #[arg(short = 'o', long = "output", value_name = "PICTURE.svg", value_parser = picture_output)]
     pub output: PathBuf,
 }
 
@@ -696,10 +831,10 @@ Example:
 )]
 pub struct HexagonalArgs {
     /// Lattice columns.
-    #[arg(long, default_value_t = 6, value_name = "C")]
+    #[arg(long, default_value_t = 6, value_name = "C", value_parser = crate::limits::lattice_side)]
     pub cols: usize,
     /// Lattice rows (even).
-    #[arg(long, default_value_t = 6, value_name = "R")]
+    #[arg(long, default_value_t = 6, value_name = "R", value_parser = crate::limits::lattice_side)]
     pub rows: usize,
     /// Step in Δφ.
     #[arg(long, default_value_t = 0.001, value_parser = positive, value_name = "S")]
@@ -740,7 +875,7 @@ pub struct TwoBubbleArgs {
     #[arg(long, default_value_t = 0.5, value_parser = positive, value_name = "F")]
     pub max_force: f64,
     /// Forces K per size difference.
-    #[arg(long, default_value_t = 10, value_name = "K")]
+    #[arg(long, default_value_t = 10, value_name = "K", value_parser = crate::limits::points)]
     pub points: usize,
     /// Output directory.
     #[arg(short = 'o', long = "output", value_name = "DIR")]
@@ -773,11 +908,11 @@ pub struct DemoArgs {
     /// Output directory.
     #[arg(short = 'o', long = "output", value_name = "DIR")]
     pub output: PathBuf,
-    /// Number of ensemble members (foams).
-    #[arg(long, default_value_t = 16, value_name = "M")]
+    /// Number of ensemble members (foams; 1 to 10⁶).
+    #[arg(long, default_value_t = 16, value_name = "M", value_parser = crate::limits::members)]
     pub members: usize,
     /// Bubbles per foam.
-    #[arg(long, default_value_t = 100, value_name = "N")]
+    #[arg(long, default_value_t = 100, value_name = "N", value_parser = crate::limits::bubbles)]
     pub n: usize,
     /// Polydispersity (coefficient of variation of R).
     #[arg(long, default_value_t = 0.21, value_name = "P", value_parser = polydispersity)]
@@ -788,7 +923,8 @@ pub struct DemoArgs {
     /// Sweep step |Δφ| (0.18 → 0.12).
     #[arg(long, value_name = "S", default_value_t = 0.001, value_parser = positive)]
     pub step: f64,
-    /// Worker threads (default: all cores); results do not depend on it.
-    #[arg(long, value_name = "T")]
+    /// Worker threads (default: all cores; more are clamped to the cores); results do not
+    /// depend on it.
+    #[arg(long, value_name = "T", value_parser = crate::limits::threads)]
     pub threads: Option<usize>,
 }

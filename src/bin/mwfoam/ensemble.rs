@@ -79,7 +79,7 @@ impl Bar {
         if due {
             let elapsed = self.start.elapsed().as_secs_f64();
             let eta = elapsed / done as f64 * (self.total - done) as f64;
-            eprintln!(
+            log!(
                 "ensemble: {done}/{} members done ({:.0} %), {:.0} s elapsed, about {:.0} s to \
                  go; last: {line}",
                 self.total,
@@ -163,7 +163,7 @@ impl EnsembleMessages {
 
 impl EnsembleObserver for EnsembleMessages {
     fn start(&self, b: &EnsembleBegin) {
-        eprintln!("{}", (self.header)(b));
+        log!("{}", (self.header)(b));
         let _ = self.bar.set(Bar::new(b.to_run, self.steps_each));
     }
 
@@ -286,7 +286,7 @@ pub fn run(a: &EnsembleArgs) -> Result<(), CliError> {
     }
     let stop = Stop::install(a.stop.max_walltime)?;
     let summary = run_members(&st, a.shard, a.solve.threads, &a.output, &stop)?;
-    eprintln!("ensemble: {}", summary_line(&summary));
+    log!("ensemble: {}", summary_line(&summary));
     if a.analyse {
         let data = study::load(std::slice::from_ref(&a.output), false)?;
         analyse::write_and_tell(&data, &a.analysis, &a.output)?;

@@ -50,10 +50,15 @@ pub fn run_hexagonal(a: &HexagonalArgs) -> Result<(), CliError> {
     let mut foam = hexagonal(a.cols, a.rows, phi_c)
         .map_err(|e| CliError::Input(format!("--cols {} --rows {}: {e}", a.cols, a.rows)))?;
     ensure_dir(&a.output)?;
-    eprintln!(
+    log!(
         "hexagonal: {} × {} lattice stepped down from the wet limit φc = {phi_c:.6} to Δφ = {} \
          by {}, scheme {}, tolerance {:e}",
-        a.cols, a.rows, a.to, a.step, params.scheme, params.tolerances.net_force
+        a.cols,
+        a.rows,
+        a.to,
+        a.step,
+        params.scheme,
+        params.tolerances.net_force
     );
     let t = Instant::now();
     let mut rows = Vec::new();
@@ -259,7 +264,7 @@ pub fn run_hexagonal(a: &HexagonalArgs) -> Result<(), CliError> {
         ],
     };
     write_plot(&a.output, "eps_hexagonal", &plot)?;
-    eprintln!(
+    log!(
         "hexagonal: {} of {} steps converged in {:.1} s; largest relative deviation from the \
          analytic Morse–Witten ε {worst:.1e}{} → {}",
         rows.len() - failed.len(),
@@ -419,7 +424,7 @@ pub fn run_two_bubble(a: &TwoBubbleArgs) -> Result<(), CliError> {
                 .collect(),
         },
     )?;
-    eprintln!(
+    log!(
         "two-bubble: {} rows in {:.1} s; largest |relative error| of eq. (9) {:.2} % for f ≤ {} → {}",
         rows.len(),
         t.elapsed().as_secs_f64(),
@@ -464,10 +469,17 @@ pub fn run_render(a: &RenderArgs) -> Result<(), CliError> {
     if let Some(dir) = a.output.parent().filter(|d| !d.as_os_str().is_empty()) {
         ensure_dir(dir)?;
     }
+    let problems = render::inconsistencies(&foam);
+    for p in &problems {
+        log!(
+            "mwfoam: warning: {}: inconsistent state: {p}",
+            a.input.input.display()
+        );
+    }
     io::write_atomic(&a.output, render::foam_svg(&foam, &opts).as_bytes())?;
     io::write_atomic(&csv, render::foam_picture_csv(&foam).as_bytes())?;
     io::write_atomic(&contacts, render::contact_network_csv(&foam).as_bytes())?;
-    eprintln!(
+    log!(
         "render: {} bubbles, {} contacts, φ = {:.4} → {} (+ {}, {})",
         foam.len(),
         foam.contacts().len(),

@@ -8,7 +8,7 @@ use mwfoam::study;
 
 pub fn run(a: &MergeArgs) -> Result<(), CliError> {
     let data = study::merge(&a.inputs, &a.output, &command_line())?;
-    eprintln!(
+    log!(
         "merge: {} members from {} directories → {}",
         data.members.len(),
         data.sources.len(),

@@ -42,7 +42,7 @@ pub fn read_input(a: &InputArgs) -> Result<Input, CliError> {
     };
     print_warnings(&loaded.warnings);
     if loaded.wrapped > 0 {
-        eprintln!(
+        log!(
             "mwfoam: note: {}: {} bubble centres lay outside the box and were wrapped into it",
             path.display(),
             loaded.wrapped
@@ -138,7 +138,7 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
     if r.kept_start {
         // The file holds the unsolved start: its contacts and net forces (none for a
         // configuration without forces) say nothing about the foam at φ.
-        eprintln!(
+        log!(
             "relax: {status}; no state at φ = {} could be solved ({} overlap-separating steps \
              tried): {} holds the start, scaled to that φ",
             a.phi,
@@ -146,7 +146,7 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
             a.output.display()
         );
     } else {
-        eprintln!(
+        log!(
             "relax: {status}; {} iterations{solves}, max net force {:.3e} γ, ε = {:.6e}, \
              Z = {:.4} (without rattlers {:.4}, isostatic {:.4}), {} contacts, φ = {} → {}",
             r.iterations,
@@ -162,17 +162,21 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
     }
     if matches!(r.stop, StopReason::ValidityExceeded { .. }) {
         if phi_start - a.phi > SWEEP_HINT_DPHI {
-            eprintln!(
+            log!(
                 "relax: the start is at φ = {phi_start:.4}; compressed to {} in one affine step, \
                  overlaps beyond what eq. (10) allows remain. Compress in steps instead: \
-                 `mwfoam sweep {} --from {:.2} --to {} --step 0.01 -o DIR`",
+                 `mwfoam sweep {}{} --from {:.2} --to {} --step 0.01 -o DIR`",
                 a.phi,
                 a.input.input.display(),
+                a.input
+                    .box_sides
+                    .as_ref()
+                    .map_or(String::new(), |b| format!(" --box {} {}", b[0], b[1])),
                 phi_start - 0.01,
                 a.phi
             );
         } else if a.phi <= PACKED_HINT_PHI - 0.01 + 1e-9 {
-            eprintln!(
+            log!(
                 "relax: the start's own overlaps at φ = {} are beyond what eq. (10) allows (as \
                  for some `generate --packed` starts below φ = 0.13). Make the foam at \
                  {PACKED_HINT_PHI} and step down: `mwfoam generate … --phi {PACKED_HINT_PHI} \
@@ -208,10 +212,10 @@ struct SweepMessages<'a> {
 
 impl SweepObserver for SweepMessages<'_> {
     fn start(&mut self, b: &SweepBegin) {
-        eprintln!("{}", self.header);
+        log!("{}", self.header);
         print_warnings(b.warnings);
         if let Some(state) = b.resume_from {
-            eprintln!(
+            log!(
                 "sweep: resuming: {} of {} steps already finished in {}; going on from {}",
                 b.done,
                 b.total,
@@ -232,7 +236,7 @@ impl SweepObserver for SweepMessages<'_> {
 
     fn step(&mut self, step: &Step) {
         self.watch = None;
-        eprintln!("sweep: {}", progress_line(step));
+        log!("sweep: {}", progress_line(step));
     }
 }
 
@@ -300,7 +304,7 @@ pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
     } else {
         String::new()
     };
-    eprintln!(
+    log!(
         "sweep: done, {} of {total} steps converged{skipped} in {:.1} s",
         summary.converged(),
         summary.wall_s

@@ -8,8 +8,8 @@ pub use mwfoam::study::StopCause;
 use mwfoam::study::{self, StudyError};
 use std::fmt;
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
 /// Why a command failed. Displays as one sentence naming the problem.
@@ -34,44 +34,133 @@ impl CliError {
     }
 }
 
+/// How long a first SIGINT/SIGTERM waits for a loop that polls a [`Stop`] to see it before
+/// the process exits at once.
+pub const SIGNAL_GRACE: Duration = Duration::from_secs(1);
+
+/// The process's signal state, shared by the handlers (installed once by
+/// [`install_signal_handlers`]) and the watchdog of [`Stop::install`].
+struct Signals {
+    /// The signal received (0: none).
+    received: Arc<AtomicUsize>,
+    /// While true, the next SIGINT/SIGTERM ends the process at once (exit 128 + signal):
+    /// true until a command that polls a [`Stop`] starts ([`Stop::install`]), and again
+    /// after the first signal, so that a second one always ends the process.
+    exit_now: Arc<AtomicBool>,
+}
+
+static SIGNALS: OnceLock<Signals> = OnceLock::new();
+
+/// Install the handlers of SIGINT and SIGTERM, once, before any command runs. The one signal
+/// design of the binary:
+///
+/// - in a command without a loop that can stop cleanly (`generate` except `--packed`,
+///   `merge`, `analyse`, `render`, `hexagonal`, `two-bubble`, `bench`) the first signal ends
+///   the process at once, with exit code 130 (SIGINT) or 143 (SIGTERM);
+/// - in one with such a loop (`relax`, `sweep`, `ensemble`, `demo`, `generate --packed`, which
+///   call [`Stop::install`]) the first signal fires the library's stop token, which the loop
+///   polls, so the work in progress stops cleanly; if no loop has seen it within
+///   [`SIGNAL_GRACE`] (the process is reading input, starting threads, writing or
+///   analysing), the process exits then;
+/// - a second signal always ends the process at once.
+///
+/// An exit at once leaves every output whole: each is written to a temporary file and renamed
+/// ([`mwfoam::io::write_atomic`]), so at most a `*.tmp` file of the write in progress remains.
+pub fn install_signal_handlers() -> Result<(), CliError> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    static INSTALLED: AtomicBool = AtomicBool::new(false);
+    let signals = SIGNALS.get_or_init(|| Signals {
+        received: Arc::new(AtomicUsize::new(0)),
+        exit_now: Arc::new(AtomicBool::new(true)),
+    });
+    if INSTALLED.swap(true, Ordering::SeqCst) {
+        return Ok(());
+    }
+    for sig in [SIGINT, SIGTERM] {
+        // Order matters: the shutdown action runs first, so that the signal that sets
+        // `exit_now` (the first one) does not exit by it.
+        let registered = signal_hook::flag::register_conditional_shutdown(
+            sig,
+            128 + sig,
+            Arc::clone(&signals.exit_now),
+        )
+        .and_then(|_| signal_hook::flag::register(sig, Arc::clone(&signals.exit_now)))
+        .and_then(|_| {
+            signal_hook::flag::register_usize(sig, Arc::clone(&signals.received), sig as usize)
+        });
+        registered.map_err(|e| {
+            CliError::Input(format!("cannot install the handler of signal {sig}: {e}"))
+        })?;
+    }
+    Ok(())
+}
+
+/// Ends the process [`SIGNAL_GRACE`] after a first signal that no loop has seen on `token`.
+fn watchdog(signals: &'static Signals, token: study::Stop) {
+    let tick = Duration::from_millis(50);
+    let sig = loop {
+        match signals.received.load(Ordering::SeqCst) {
+            0 => std::thread::sleep(tick),
+            s => break s,
+        }
+    };
+    let start = Instant::now();
+    while start.elapsed() < SIGNAL_GRACE {
+        if token.seen() {
+            return;
+        }
+        std::thread::sleep(tick);
+    }
+    log_line(format_args!(
+        "mwfoam: signal {sig} outside a loop that can stop cleanly: exiting at once (every \
+         file already written is whole; rerun the same command to resume)"
+    ));
+    signal_hook::low_level::exit(128 + sig as i32);
+}
+
 /// When to stop starting new work: after SIGINT or SIGTERM, or past a wall-time limit: the
 /// library's stop token ([`mwfoam::study::Stop`]) with the signals wired to it.
 ///
-/// [`Stop::install`] registers handlers for SIGINT and SIGTERM: the first signal only fires
-/// the token, which the loops of `sweep` and `ensemble` poll before every step, so the step
-/// (and the atomic writes) in progress finish; a second signal ends the process at once with
-/// the same exit code (files already written stay whole, as every file is written atomically).
+/// The loops of `relax`, `sweep`, `ensemble` and `generate --packed` poll the token before
+/// every iteration and step, so the step in progress (and the atomic writes) finish; see
+/// [`install_signal_handlers`] for what happens when no loop polls within a second, and on
+/// a second signal.
 #[derive(Debug, Clone)]
 pub struct Stop {
     token: study::Stop,
 }
 
 impl Stop {
-    /// Watch SIGINT and SIGTERM, and the wall-time `limit` from now (if any).
+    /// Stop at the first SIGINT or SIGTERM (handlers installed by
+    /// [`install_signal_handlers`]) and at the wall-time `limit` from now (if any). Called once
+    /// per process, by the command that polls it.
     pub fn install(limit: Option<Duration>) -> Result<Self, CliError> {
         use signal_hook::consts::{SIGINT, SIGTERM};
-        let stop = Self {
-            token: limit.map_or_else(study::Stop::new, study::Stop::with_walltime),
-        };
-        let armed = Arc::new(AtomicBool::new(false));
+        install_signal_handlers()?;
+        let signals = SIGNALS.get().expect("handlers installed");
+        let token = limit.map_or_else(study::Stop::new, study::Stop::with_walltime);
         for (sig, cause) in [
             (SIGINT, StopCause::Interrupt),
             (SIGTERM, StopCause::Terminate),
         ] {
-            let (flag, value) = stop.token.handler_flag(cause).expect("a signal's cause");
-            // Order matters: the shutdown action runs first, so only a second signal exits.
-            let registered = signal_hook::flag::register_conditional_shutdown(
-                sig,
-                128 + sig,
-                Arc::clone(&armed),
-            )
-            .and_then(|_| signal_hook::flag::register(sig, Arc::clone(&armed)))
-            .and_then(|_| signal_hook::flag::register_usize(sig, flag, value));
-            registered.map_err(|e| {
+            let (flag, value) = token.handler_flag(cause).expect("a signal's cause");
+            signal_hook::flag::register_usize(sig, flag, value).map_err(|e| {
                 CliError::Input(format!("cannot install the handler of signal {sig}: {e}"))
             })?;
         }
-        Ok(stop)
+        let watched = token.clone();
+        std::thread::Builder::new()
+            .name("signal-watchdog".into())
+            .spawn(move || watchdog(signals, watched))
+            .map_err(|e| CliError::Input(format!("cannot start the signal watchdog: {e}")))?;
+        match signals.received.load(Ordering::SeqCst) {
+            // A signal before this point: the token fires at once (and the process still
+            // exits at a second one).
+            0 => signals.exit_now.store(false, Ordering::SeqCst),
+            s if s == SIGTERM as usize => token.terminate(),
+            _ => token.interrupt(),
+        }
+        Ok(Self { token })
     }
 
     /// Why the run must stop now, if it must.
@@ -161,6 +250,13 @@ impl From<StudyError> for CliError {
             },
         }
     }
+}
+
+/// A difference of liquid fractions as text without rounding noise (`0.01`, not
+/// `0.009999999999999981`): 12 significant decimals, trailing zeros dropped.
+pub fn round_text(x: f64) -> String {
+    let t = format!("{:.12}", x);
+    t.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// `s` on one line: line breaks and runs of whitespace become single spaces.
@@ -284,9 +380,13 @@ impl<'a> Watch<'a> {
             let t = self.start.elapsed().as_secs_f64();
             if t >= self.next_line_s {
                 self.next_line_s = t + PROGRESS_EVERY_S;
-                eprintln!(
+                log!(
                     "{label}: {} {}, max net force {:.3e}{} (tolerance {:.1e}), {t:.0} s",
-                    p.iterations, self.steps, p.max_net_force, self.unit, self.tolerance
+                    p.iterations,
+                    self.steps,
+                    p.max_net_force,
+                    self.unit,
+                    self.tolerance
                 );
             }
         }
@@ -294,15 +394,24 @@ impl<'a> Watch<'a> {
     }
 }
 
-/// A rayon pool with `threads` workers (all cores if None).
+/// A rayon pool with `threads` workers (if None, rayon's default: every core). More threads than the cores this
+/// process may use (`std::thread::available_parallelism`, which counts CPU affinity and
+/// cgroup quotas) are clamped to the cores, with a note on stderr: extra threads cannot make
+/// a run faster, only slower to start and to stop, and results never depend on the number.
+/// `--threads 0` is refused by the command line ([`crate::limits::threads`]).
 pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, CliError> {
-    if threads == Some(0) {
-        return Err(CliError::Input(
-            "--threads 0: need at least one thread".into(),
-        ));
-    }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let workers = match threads {
+        Some(t) if t > cores => {
+            log!("mwfoam: note: --threads {t}: this machine gives the process {cores} cores; using {cores} threads");
+            cores
+        }
+        Some(t) => t.max(1),
+        // rayon's default: RAYON_NUM_THREADS if set, else every core.
+        None => 0,
+    };
     rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
+        .num_threads(workers)
         .build()
         .map_err(|e| CliError::Input(format!("cannot start the thread pool: {e}")))
 }
@@ -331,10 +440,21 @@ pub fn xyz_seed(path: &Path) -> Option<u64> {
     })
 }
 
+/// Write one line to stderr. Errors are ignored: with stderr a pipe whose reader has gone
+/// (`mwfoam … 2>&1 | head`: EPIPE, since Rust ignores SIGPIPE), a full disk or a closed
+/// descriptor there is nowhere left to report them, and a lost log line must never stop or
+/// crash the computation (data files are written and checked separately, by `mwfoam::io`).
+pub fn log_line(args: fmt::Arguments) {
+    use std::io::Write;
+    let mut line = args.to_string();
+    line.push('\n');
+    let _ = std::io::stderr().lock().write_all(line.as_bytes());
+}
+
 /// Print the readers' warnings on stderr.
 pub fn print_warnings(warnings: &[String]) {
     for w in warnings {
-        eprintln!("mwfoam: warning: {}", single_line(w));
+        log!("mwfoam: warning: {}", single_line(w));
     }
 }
 
