@@ -37,6 +37,9 @@
 
 #![warn(missing_docs)]
 
+// io, render and solver are not yet documented item by item: their `allow(missing_docs)`
+// removed, `cargo build` lists what is missing.
+
 pub mod analysis;
 pub mod bubbles;
 pub mod contacts;
@@ -44,17 +47,14 @@ pub mod equilibrium;
 pub mod foam;
 pub mod generate;
 pub mod grid;
-// Not yet documented item by item (`cargo build` with this allow removed lists them).
 #[allow(missing_docs)]
 pub mod io;
 pub mod jamming;
 pub mod math;
 pub mod morse_witten;
 pub mod reference;
-// Not yet documented item by item (`cargo build` with this allow removed lists them).
 #[allow(missing_docs)]
 pub mod render;
-// Not yet documented item by item (`cargo build` with this allow removed lists them).
 #[allow(missing_docs)]
 pub mod solver;
 pub mod space;

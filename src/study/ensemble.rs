@@ -20,7 +20,7 @@ use super::{Stop, StopCause, StudyError};
 use crate::generate::random_unjammed;
 use crate::io::{self, fmt_real, CsvTable, ParamsRecord, StateRecord};
 use crate::jamming::{self, PhiCFit};
-use crate::solver::{Progress, SolverParams};
+use crate::solver::SolverParams;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -291,7 +291,6 @@ struct MemberSteps<'a> {
 }
 
 impl SweepObserver for MemberSteps<'_> {
-    fn iteration(&mut self, _phi: f64, _progress: &Progress) {}
     fn step(&mut self, _step: &Step) {
         self.observer.step(self.k);
     }
