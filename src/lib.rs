@@ -28,6 +28,7 @@
 //! println!("ε = {:e}, Z = {z}, {} contacts", energy_per_bubble(&foam), foam.contacts().len());
 //! let path = std::env::temp_dir().join("mwfoam-quickstart.xyz");
 //! mwfoam::write_xyz(&path, &foam, &[])?;
+//! # std::fs::remove_file(&path)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
