@@ -28,6 +28,7 @@
 //! println!("ε = {:e}, Z = {z}, {} contacts", energy_per_bubble(&foam), foam.contacts().len());
 //! let path = std::env::temp_dir().join("mwfoam-quickstart.xyz");
 //! mwfoam::write_xyz(&path, &foam, &[])?;
+//! # std::fs::remove_file(&path)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
@@ -37,6 +38,9 @@
 
 #![warn(missing_docs)]
 
+// io, render and solver are not yet documented item by item: their `allow(missing_docs)`
+// removed, `cargo build` lists what is missing.
+
 pub mod analysis;
 pub mod bubbles;
 pub mod contacts;
@@ -44,17 +48,14 @@ pub mod equilibrium;
 pub mod foam;
 pub mod generate;
 pub mod grid;
-// Not yet documented item by item (`cargo build` with this allow removed lists them).
 #[allow(missing_docs)]
 pub mod io;
 pub mod jamming;
 pub mod math;
 pub mod morse_witten;
 pub mod reference;
-// Not yet documented item by item (`cargo build` with this allow removed lists them).
 #[allow(missing_docs)]
 pub mod render;
-// Not yet documented item by item (`cargo build` with this allow removed lists them).
 #[allow(missing_docs)]
 pub mod solver;
 pub mod space;
