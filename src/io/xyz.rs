@@ -39,11 +39,21 @@ use super::{
 use crate::analysis;
 use crate::foam::Foam;
 use crate::math::{Real, Vec2};
+use crate::solver::SolveReport;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// The `Properties=` layout written by [`write_xyz`].
-pub const XYZ_PROPERTIES: &str = "species:S:1:pos:R:3:radius:R:1:energy:R:1:coordination:I:1";
+/// The `Properties=` layout written by [`write_state_xyz`] and [`write_xyz`].
+pub const XYZ_PROPERTIES: &str = "species:S:1:pos:R:3:radius:R:1:bubble_energy:R:1:forces:R:3:\
+     rattler:L:1:coordination:I:1";
+
+/// The species symbol of every bubble: ASE's dummy element (atomic number 0), not a
+/// chemical element.
+pub const XYZ_SPECIES: &str = "X";
+
+/// The `units=` value of the comment line.
+pub const XYZ_UNITS: &str = "length: R0 (mean radius), force: gamma (line tension), \
+     bubble_energy and energy_per_bubble: dimensionless (eq. 18)";
 
 /// A comment-line value, quoted when it contains whitespace, quotes or `=` (or is empty).
 fn quote(v: &str) -> String {
@@ -65,16 +75,42 @@ fn quote(v: &str) -> String {
     out
 }
 
-/// Write `foam` as extended XYZ (atomically). `extra` key=value pairs are appended to the
+/// Write `foam` as extended XYZ (atomically), as [`write_state_xyz`] without a solve: a
+/// starting configuration (`stop=not_solved`). `extra` key=value pairs are appended to the
 /// comment line (the settings, seed and command that produced the foam); keys must be
 /// non-empty words without quotes or `=`.
 pub fn write_xyz(path: &Path, foam: &Foam, extra: &[(&str, String)]) -> Result<(), IoError> {
-    let text = format_xyz(foam, extra, path)?;
-    write_atomic(path, text.as_bytes())
+    write_state_xyz(path, foam, None, extra)
 }
 
 /// The text [`write_xyz`] writes; `path` only names the file in the error about a bad key.
 pub fn format_xyz(foam: &Foam, extra: &[(&str, String)], path: &Path) -> Result<String, IoError> {
+    format_state_xyz(foam, None, extra, path)
+}
+
+/// Write a state, relaxed or not, as extended XYZ (atomically): the per-bubble columns of
+/// [`XYZ_PROPERTIES`] and a comment line with the box, the observables and, given the
+/// `report` of the solve that produced the foam, `converged`, `stop` (and `reason` when not
+/// converged) and `iterations`. `extra` key=value pairs follow (the command, seed and
+/// settings: e.g. `("command", …)`); keys must be non-empty words without quotes or `=`.
+pub fn write_state_xyz(
+    path: &Path,
+    foam: &Foam,
+    report: Option<&SolveReport>,
+    extra: &[(&str, String)],
+) -> Result<(), IoError> {
+    let text = format_state_xyz(foam, report, extra, path)?;
+    write_atomic(path, text.as_bytes())
+}
+
+/// The text [`write_state_xyz`] writes; `path` only names the file in the error about a bad
+/// key.
+pub fn format_state_xyz(
+    foam: &Foam,
+    report: Option<&SolveReport>,
+    extra: &[(&str, String)],
+    path: &Path,
+) -> Result<String, IoError> {
     for (key, _) in extra {
         if key.is_empty() || key.contains(|c: char| c.is_whitespace() || c == '"' || c == '=') {
             return Err(IoError::BadCommentKey {
@@ -88,21 +124,48 @@ pub fn format_xyz(foam: &Foam, extra: &[(&str, String)], path: &Path) -> Result<
     let bx = f.periodic_box();
     let energy = analysis::bubble_energies(&f);
     let z = analysis::contact_numbers(&f);
+    let rattler = analysis::rattlers(&f);
+    let net = f.net_forces();
     let coord = analysis::coordination(&f);
-    let mut out = String::with_capacity(64 * (f.len() + 2));
+    let mut out = String::with_capacity(96 * (f.len() + 2));
     let _ = writeln!(out, "{}", f.len());
     let _ = write!(
         out,
-        "Lattice=\"{} 0 0 0 {} 0 0 0 1\" Properties={XYZ_PROPERTIES} pbc=\"T T F\" phi={} \
-         energy_per_bubble={} n_bubbles={} n_contacts={} z={} z_nonrattler={} mwfoam_version={}",
+        "Lattice=\"{} 0 0 0 {} 0 0 0 1\" Origin=\"0 0 0\" Properties={XYZ_PROPERTIES} \
+         pbc=\"T T F\" phi={} energy_per_bubble={}",
         fmt_real(bx.lx()),
         fmt_real(bx.ly()),
         fmt_real(f.liquid_fraction()),
         fmt_real(analysis::energy_per_bubble(&f)),
+    );
+    match report {
+        Some(r) => {
+            let _ = write!(
+                out,
+                " converged={} stop={}",
+                if r.converged { "T" } else { "F" },
+                r.stop.code()
+            );
+            if !r.converged {
+                let _ = write!(out, " reason={}", quote(&r.stop.to_string()));
+            }
+            let _ = write!(out, " iterations={}", r.iterations);
+        }
+        None => out.push_str(" stop=not_solved"),
+    }
+    let max_net_force = net.iter().map(|v| v.length()).fold(0.0, Real::max);
+    let _ = write!(
+        out,
+        " max_net_force={} n_bubbles={} n_contacts={} n_rattlers={} z={} z_nonrattler={} \
+         z_isostatic={} units={} mwfoam_version={}",
+        fmt_real(max_net_force),
         f.len(),
         f.contacts.len(),
+        f.len() - coord.nonrattlers,
         fmt_real(coord.z),
         fmt_real(coord.z_nonrattler),
+        fmt_real(coord.z_isostatic),
+        quote(XYZ_UNITS),
         env!("CARGO_PKG_VERSION"),
     );
     for (key, value) in extra {
@@ -112,11 +175,14 @@ pub fn format_xyz(foam: &Foam, extra: &[(&str, String)], path: &Path) -> Result<
     for (b, (p, r)) in f.positions().iter().zip(f.radii()).enumerate() {
         let _ = writeln!(
             out,
-            "B {} {} 0 {} {} {}",
+            "{XYZ_SPECIES} {} {} 0 {} {} {} {} 0 {} {}",
             fmt_real(p.x),
             fmt_real(p.y),
             fmt_real(*r),
             fmt_real(energy[b]),
+            fmt_real(net[b].x),
+            fmt_real(net[b].y),
+            if rattler[b] { "T" } else { "F" },
             z[b]
         );
     }
