@@ -2,7 +2,7 @@
 //! the ASE and OVITO check of docs/formats.md reads:
 //!
 //! ```text
-//! cargo run --release --example relaxed_xyz -- relaxed.xyz
+//! cargo run --example relaxed_xyz -- relaxed.xyz
 //! ```
 //!
 //! The foam is `random_unjammed(100, 0.2, 0.25, 1)` compressed to φ = 0.14 in steps of 0.01,
@@ -28,7 +28,7 @@ fn main() -> ExitCode {
         report = Some(relax(&mut foam, &params));
     }
     let report = report.expect("at least one step");
-    let command = "cargo run --release --example relaxed_xyz".to_string();
+    let command = "cargo run --example relaxed_xyz".to_string();
     if let Err(e) = write_state_xyz(&path, &foam, Some(&report), &[("command", command)]) {
         eprintln!("{e}");
         return ExitCode::FAILURE;

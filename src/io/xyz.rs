@@ -4,20 +4,24 @@
 //!
 //! ```text
 //! 3
-//! Lattice="9.5 0 0 0 9.5 0 0 0 1" Properties=species:S:1:pos:R:3:radius:R:1:energy:R:1:coordination:I:1 pbc="T T F" phi=0.13 energy_per_bubble=0.0012 n_bubbles=3 n_contacts=2 z=1.333 mwfoam_version=0.1.0 seed=7
-//! B 1.25 2.5 0 1.02 0.0013 2
-//! B 3.5 2.25 0 0.97 0.0011 1
-//! B 6.0 7.5 0 1.01 0.0010 1
+//! Lattice="9.5 0 0 0 9.5 0 0 0 1" Origin="0 0 0" Properties=species:S:1:pos:R:3:radius:R:1:bubble_energy:R:1:forces:R:3:rattler:L:1:coordination:I:1 pbc="T T F" phi=0.13 energy_per_bubble=0.0012 converged=T stop=converged iterations=52 max_net_force=3e-5 n_bubbles=3 n_contacts=2 n_rattlers=3 z=1.333 z_nonrattler=0.0 z_isostatic=0.0 units="length: R0 (mean radius), …" mwfoam_version=0.1.0 command="mwfoam relax …"
+//! X 1.25 2.5 0 1.02 0.0013 1e-5 -2e-5 0 T 2
+//! X 3.5 2.25 0 0.97 0.0011 0.0 3e-5 0 T 1
+//! X 6.0 7.5 0 1.01 0.0010 -1e-5 0.0 0 T 1
 //! ```
 //!
 //! Line 1 is the number of bubbles N; line 2 the box (`Lattice=`, three cell vectors; the
-//! third is a unit z vector), the column layout (`Properties=name:type:columns:…`), the
-//! periodicity and the observables of the state followed by the caller's key=value fields
-//! (settings, seed, command); then one line per bubble: species `B`, the centre (z = 0,
-//! wrapped into the box), the radius, the bubble energy ε_i of eq. (18) and the number of
-//! contacts. Numbers are written in the shortest form that reads back to the same `f64`.
-//! OVITO opens the file with the box, radii, energies and coordination as particle
-//! properties. The contact network is not stored (use the JSON state for that).
+//! third is a unit z vector, `Origin=` the lower left corner), the column layout
+//! ([`XYZ_PROPERTIES`]), the periodicity, the observables of the state, the outcome of the
+//! solve ([`write_state_xyz`] given a report: `converged`, `stop`, `reason` when not
+//! converged, `iterations`; `stop=not_solved` without one) and the units, followed by the
+//! caller's key=value fields (settings, seed, command); then one line per bubble: species
+//! [`XYZ_SPECIES`] (`X`, ASE's dummy element), the centre (z = 0, wrapped into the box), the
+//! radius, the bubble energy ε_i of eq. (18) (`bubble_energy`: not `energy`, which ASE takes
+//! as a total energy), the net force of eq. (13) (`forces`, z = 0: ASE's forces and OVITO's
+//! `Force`), the rattler flag and the number of contacts. Numbers are written in the
+//! shortest form that reads back to the same `f64`. The contact network is not stored (use
+//! the JSON state for that).
 //!
 //! # Read
 //!
@@ -28,9 +32,11 @@
 //! subtracted from the positions; `Properties=` naming the columns, of which `pos` (2 or 3
 //! columns) and `radius` (or `Radius`; a `diameter` column is halved, with a warning) are used
 //! and every other column is skipped by its declared width (default layout
-//! `species:S:1:pos:R:3`). Tabs, repeated spaces, trailing spaces, CRLF line ends and blank
-//! trailing lines are accepted. A file with fewer bubble lines than announced is truncated
-//! (the error names expected and found); more lines (a second frame) are refused.
+//! `species:S:1:pos:R:3`), so files with other columns read too, among them the layout
+//! earlier builds of mwfoam wrote (species `B`, columns `energy` and `coordination`). Tabs,
+//! repeated spaces, trailing spaces, CRLF line ends and blank trailing lines are accepted. A
+//! file with fewer bubble lines than announced is truncated (the error names expected and
+//! found); more lines (a second frame) are refused.
 
 use super::{
     build, fields, fmt_real, numbered_lines, parse_real, read_to_string, strip_bom, write_atomic,
