@@ -76,7 +76,10 @@ fn relaxed_state_round_trips_with_its_columns_and_header() {
     let s = Scratch::new("relaxed");
     let (foam, report) = relaxed_foam(&SolverParams::default());
     assert!(report.converged, "{}", report.stop);
-    assert!(foam.contacts.len() > foam.len(), "a jammed state has contacts");
+    assert!(
+        foam.contacts.len() > foam.len(),
+        "a jammed state has contacts"
+    );
     let path = s.path("relaxed.xyz");
     let command = "mwfoam relax start.xyz --phi 0.15 -o \"my relaxed.xyz\"";
     io::write_state_xyz(
@@ -103,10 +106,7 @@ fn relaxed_state_round_trips_with_its_columns_and_header() {
     let comment = text.lines().nth(1).unwrap();
     let (lx, ly) = (w.periodic_box().lx(), w.periodic_box().ly());
     assert!(comment.starts_with(&format!("Lattice=\"{lx:?} 0 0 0 {ly:?} 0 0 0 1\" ")));
-    assert_eq!(
-        header_value(comment, "Properties").unwrap(),
-        XYZ_PROPERTIES
-    );
+    assert_eq!(header_value(comment, "Properties").unwrap(), XYZ_PROPERTIES);
     assert_eq!(header_value(comment, "pbc").unwrap(), "T T F");
     assert_eq!(header_value(comment, "Origin").unwrap(), "0 0 0");
     assert_eq!(header_value(comment, "converged").unwrap(), "T");
@@ -125,7 +125,9 @@ fn relaxed_state_round_trips_with_its_columns_and_header() {
     assert_eq!(num("n_contacts"), w.contacts.len() as f64);
     assert!(header_value(comment, "units").unwrap().contains("R0"));
     assert_eq!(header_value(comment, "seed").unwrap(), "4");
-    assert!(comment.contains("command=\"mwfoam relax start.xyz --phi 0.15 -o \\\"my relaxed.xyz\\\"\""));
+    assert!(
+        comment.contains("command=\"mwfoam relax start.xyz --phi 0.15 -o \\\"my relaxed.xyz\\\"\"")
+    );
     // No key ASE takes as a calculator result.
     for reserved in ["energy", "free_energy", "stress", "virial", "magmom"] {
         assert_eq!(header_value(comment, reserved), None, "{reserved}");
@@ -147,7 +149,10 @@ fn relaxed_state_round_trips_with_its_columns_and_header() {
         assert_eq!(row.rattler, rattler[b], "bubble {b}");
         assert_eq!(row.coordination, z[b], "bubble {b}");
     }
-    assert!(energy.iter().any(|e| *e > 0.0), "a compressed foam stores energy");
+    assert!(
+        energy.iter().any(|e| *e > 0.0),
+        "a compressed foam stores energy"
+    );
     let max_net = net.iter().map(|v| v.length()).fold(0.0, f64::max);
     assert_eq!(num("max_net_force"), max_net);
     assert!(max_net <= SolverParams::default().tolerances.net_force);
@@ -190,10 +195,7 @@ fn starting_configuration_has_no_solve_outcome() {
     let path = s.path("start.xyz");
     io::write_xyz(&path, &foam, &[]).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
-    assert_eq!(
-        text,
-        io::format_state_xyz(&foam, None, &[], &path).unwrap()
-    );
+    assert_eq!(text, io::format_state_xyz(&foam, None, &[], &path).unwrap());
     let comment = text.lines().nth(1).unwrap();
     assert_eq!(header_value(comment, "stop").unwrap(), "not_solved");
     assert_eq!(header_value(comment, "converged"), None);
