@@ -4,20 +4,24 @@
 //!
 //! ```text
 //! 3
-//! Lattice="9.5 0 0 0 9.5 0 0 0 1" Properties=species:S:1:pos:R:3:radius:R:1:energy:R:1:coordination:I:1 pbc="T T F" phi=0.13 energy_per_bubble=0.0012 n_bubbles=3 n_contacts=2 z=1.333 mwfoam_version=0.1.0 seed=7
-//! B 1.25 2.5 0 1.02 0.0013 2
-//! B 3.5 2.25 0 0.97 0.0011 1
-//! B 6.0 7.5 0 1.01 0.0010 1
+//! Lattice="9.5 0 0 0 9.5 0 0 0 1" Origin="0 0 0" Properties=species:S:1:pos:R:3:radius:R:1:bubble_energy:R:1:forces:R:3:rattler:L:1:coordination:I:1 pbc="T T F" phi=0.13 energy_per_bubble=0.0012 converged=T stop=converged iterations=52 max_net_force=3e-5 n_bubbles=3 n_contacts=2 n_rattlers=3 z=1.333 z_nonrattler=0.0 z_isostatic=0.0 units="length: R0 (mean radius), …" mwfoam_version=0.1.0 command="mwfoam relax …"
+//! X 1.25 2.5 0 1.02 0.0013 1e-5 -2e-5 0 T 2
+//! X 3.5 2.25 0 0.97 0.0011 0.0 3e-5 0 T 1
+//! X 6.0 7.5 0 1.01 0.0010 -1e-5 0.0 0 T 1
 //! ```
 //!
 //! Line 1 is the number of bubbles N; line 2 the box (`Lattice=`, three cell vectors; the
-//! third is a unit z vector), the column layout (`Properties=name:type:columns:…`), the
-//! periodicity and the observables of the state followed by the caller's key=value fields
-//! (settings, seed, command); then one line per bubble: species `B`, the centre (z = 0,
-//! wrapped into the box), the radius, the bubble energy ε_i of eq. (18) and the number of
-//! contacts. Numbers are written in the shortest form that reads back to the same `f64`.
-//! OVITO opens the file with the box, radii, energies and coordination as particle
-//! properties. The contact network is not stored (use the JSON state for that).
+//! third is a unit z vector, `Origin=` the lower left corner), the column layout
+//! ([`XYZ_PROPERTIES`]), the periodicity, the observables of the state, the outcome of the
+//! solve ([`write_state_xyz`] given a report: `converged`, `stop`, `reason` when not
+//! converged, `iterations`; `stop=not_solved` without one) and the units, followed by the
+//! caller's key=value fields (settings, seed, command); then one line per bubble: species
+//! [`XYZ_SPECIES`] (`X`, ASE's dummy element), the centre (z = 0, wrapped into the box), the
+//! radius, the bubble energy ε_i of eq. (18) (`bubble_energy`: not `energy`, which ASE takes
+//! as a total energy), the net force of eq. (13) (`forces`, z = 0: ASE's forces and OVITO's
+//! `Force`), the rattler flag and the number of contacts. Numbers are written in the
+//! shortest form that reads back to the same `f64`. The contact network is not stored (use
+//! the JSON state for that).
 //!
 //! # Read
 //!
@@ -28,9 +32,11 @@
 //! subtracted from the positions; `Properties=` naming the columns, of which `pos` (2 or 3
 //! columns) and `radius` (or `Radius`; a `diameter` column is halved, with a warning) are used
 //! and every other column is skipped by its declared width (default layout
-//! `species:S:1:pos:R:3`). Tabs, repeated spaces, trailing spaces, CRLF line ends and blank
-//! trailing lines are accepted. A file with fewer bubble lines than announced is truncated
-//! (the error names expected and found); more lines (a second frame) are refused.
+//! `species:S:1:pos:R:3`), so files with other columns read too, among them the layout
+//! earlier builds of mwfoam wrote (species `B`, columns `energy` and `coordination`). Tabs,
+//! repeated spaces, trailing spaces, CRLF line ends and blank trailing lines are accepted. A
+//! file with fewer bubble lines than announced is truncated (the error names expected and
+//! found); more lines (a second frame) are refused.
 
 use super::{
     build, fields, fmt_real, numbered_lines, parse_real, read_to_string, strip_bom, write_atomic,
@@ -39,11 +45,21 @@ use super::{
 use crate::analysis;
 use crate::foam::Foam;
 use crate::math::{Real, Vec2};
+use crate::solver::SolveReport;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// The `Properties=` layout written by [`write_xyz`].
-pub const XYZ_PROPERTIES: &str = "species:S:1:pos:R:3:radius:R:1:energy:R:1:coordination:I:1";
+/// The `Properties=` layout written by [`write_state_xyz`] and [`write_xyz`].
+pub const XYZ_PROPERTIES: &str = "species:S:1:pos:R:3:radius:R:1:bubble_energy:R:1:forces:R:3:\
+     rattler:L:1:coordination:I:1";
+
+/// The species symbol of every bubble: ASE's dummy element (atomic number 0), not a
+/// chemical element.
+pub const XYZ_SPECIES: &str = "X";
+
+/// The `units=` value of the comment line.
+pub const XYZ_UNITS: &str = "length: R0 (mean radius), force: gamma (line tension), \
+     bubble_energy and energy_per_bubble: dimensionless (eq. 18)";
 
 /// A comment-line value, quoted when it contains whitespace, quotes or `=` (or is empty).
 fn quote(v: &str) -> String {
@@ -65,16 +81,42 @@ fn quote(v: &str) -> String {
     out
 }
 
-/// Write `foam` as extended XYZ (atomically). `extra` key=value pairs are appended to the
+/// Write `foam` as extended XYZ (atomically), as [`write_state_xyz`] without a solve: a
+/// starting configuration (`stop=not_solved`). `extra` key=value pairs are appended to the
 /// comment line (the settings, seed and command that produced the foam); keys must be
 /// non-empty words without quotes or `=`.
 pub fn write_xyz(path: &Path, foam: &Foam, extra: &[(&str, String)]) -> Result<(), IoError> {
-    let text = format_xyz(foam, extra, path)?;
-    write_atomic(path, text.as_bytes())
+    write_state_xyz(path, foam, None, extra)
 }
 
 /// The text [`write_xyz`] writes; `path` only names the file in the error about a bad key.
 pub fn format_xyz(foam: &Foam, extra: &[(&str, String)], path: &Path) -> Result<String, IoError> {
+    format_state_xyz(foam, None, extra, path)
+}
+
+/// Write a state, relaxed or not, as extended XYZ (atomically): the per-bubble columns of
+/// [`XYZ_PROPERTIES`] and a comment line with the box, the observables and, given the
+/// `report` of the solve that produced the foam, `converged`, `stop` (and `reason` when not
+/// converged) and `iterations`. `extra` key=value pairs follow (the command, seed and
+/// settings: e.g. `("command", …)`); keys must be non-empty words without quotes or `=`.
+pub fn write_state_xyz(
+    path: &Path,
+    foam: &Foam,
+    report: Option<&SolveReport>,
+    extra: &[(&str, String)],
+) -> Result<(), IoError> {
+    let text = format_state_xyz(foam, report, extra, path)?;
+    write_atomic(path, text.as_bytes())
+}
+
+/// The text [`write_state_xyz`] writes; `path` only names the file in the error about a bad
+/// key.
+pub fn format_state_xyz(
+    foam: &Foam,
+    report: Option<&SolveReport>,
+    extra: &[(&str, String)],
+    path: &Path,
+) -> Result<String, IoError> {
     for (key, _) in extra {
         if key.is_empty() || key.contains(|c: char| c.is_whitespace() || c == '"' || c == '=') {
             return Err(IoError::BadCommentKey {
@@ -88,21 +130,48 @@ pub fn format_xyz(foam: &Foam, extra: &[(&str, String)], path: &Path) -> Result<
     let bx = f.periodic_box();
     let energy = analysis::bubble_energies(&f);
     let z = analysis::contact_numbers(&f);
+    let rattler = analysis::rattlers(&f);
+    let net = f.net_forces();
     let coord = analysis::coordination(&f);
-    let mut out = String::with_capacity(64 * (f.len() + 2));
+    let mut out = String::with_capacity(96 * (f.len() + 2));
     let _ = writeln!(out, "{}", f.len());
     let _ = write!(
         out,
-        "Lattice=\"{} 0 0 0 {} 0 0 0 1\" Properties={XYZ_PROPERTIES} pbc=\"T T F\" phi={} \
-         energy_per_bubble={} n_bubbles={} n_contacts={} z={} z_nonrattler={} mwfoam_version={}",
+        "Lattice=\"{} 0 0 0 {} 0 0 0 1\" Origin=\"0 0 0\" Properties={XYZ_PROPERTIES} \
+         pbc=\"T T F\" phi={} energy_per_bubble={}",
         fmt_real(bx.lx()),
         fmt_real(bx.ly()),
         fmt_real(f.liquid_fraction()),
         fmt_real(analysis::energy_per_bubble(&f)),
+    );
+    match report {
+        Some(r) => {
+            let _ = write!(
+                out,
+                " converged={} stop={}",
+                if r.converged { "T" } else { "F" },
+                r.stop.code()
+            );
+            if !r.converged {
+                let _ = write!(out, " reason={}", quote(&r.stop.to_string()));
+            }
+            let _ = write!(out, " iterations={}", r.iterations);
+        }
+        None => out.push_str(" stop=not_solved"),
+    }
+    let max_net_force = net.iter().map(|v| v.length()).fold(0.0, Real::max);
+    let _ = write!(
+        out,
+        " max_net_force={} n_bubbles={} n_contacts={} n_rattlers={} z={} z_nonrattler={} \
+         z_isostatic={} units={} mwfoam_version={}",
+        fmt_real(max_net_force),
         f.len(),
         f.contacts.len(),
+        f.len() - coord.nonrattlers,
         fmt_real(coord.z),
         fmt_real(coord.z_nonrattler),
+        fmt_real(coord.z_isostatic),
+        quote(XYZ_UNITS),
         env!("CARGO_PKG_VERSION"),
     );
     for (key, value) in extra {
@@ -112,11 +181,14 @@ pub fn format_xyz(foam: &Foam, extra: &[(&str, String)], path: &Path) -> Result<
     for (b, (p, r)) in f.positions().iter().zip(f.radii()).enumerate() {
         let _ = writeln!(
             out,
-            "B {} {} 0 {} {} {}",
+            "{XYZ_SPECIES} {} {} 0 {} {} {} {} 0 {} {}",
             fmt_real(p.x),
             fmt_real(p.y),
             fmt_real(*r),
             fmt_real(energy[b]),
+            fmt_real(net[b].x),
+            fmt_real(net[b].y),
+            if rattler[b] { "T" } else { "F" },
             z[b]
         );
     }
