@@ -263,28 +263,84 @@ fn generate_then_relax_writes_the_contract_keys() {
     assert_eq!(w["seed"], 3);
 }
 
+/// `relax -o x.xyz` writes the relaxed state as extended XYZ (docs/formats.md), with the
+/// same numbers as the JSON state of the same relaxation.
 #[test]
-fn a_compression_beyond_the_validity_limit_is_reported_with_the_sweep_that_does_it() {
+fn relax_writes_extended_xyz_by_the_output_extension() {
+    let dir = Scratch::new("relax-xyz");
+    let start = generate(&dir, 100, 0.2, 4);
+    let (json_out, xyz_out) = (dir.path("r.json"), dir.path("r.xyz"));
+    ok(&["relax", s(&start), "--phi", "0.15", "-o", s(&json_out)]);
+    ok(&["relax", s(&start), "--phi", "0.15", "-o", s(&xyz_out)]);
+    let state = json(&json_out);
+    let text = std::fs::read_to_string(&xyz_out).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next().unwrap().trim(), "100");
+    let header = lines.next().unwrap();
+    assert!(
+        header.contains("bubble_energy:R:1") && header.contains("pbc=\"T T F\""),
+        "{header}"
+    );
+    assert!(header.contains("converged=T"), "{header}");
+    assert!(
+        header.contains(&format!("iterations={}", state["iterations"])),
+        "{header}"
+    );
+    // The per-bubble energies are the JSON state's, to the printed precision.
+    let cols: Vec<&str> = header
+        .split("Properties=")
+        .nth(1)
+        .unwrap()
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .split(':')
+        .collect();
+    let mut col = 0;
+    let mut energy_col = None;
+    for k in (0..cols.len()).step_by(3) {
+        if cols[k] == "bubble_energy" {
+            energy_col = Some(col);
+        }
+        col += cols[k + 2].parse::<usize>().unwrap();
+    }
+    let energy_col = energy_col.unwrap();
+    let sum: f64 = lines
+        .map(|l| {
+            l.split_whitespace()
+                .nth(energy_col)
+                .unwrap()
+                .parse::<f64>()
+                .unwrap()
+        })
+        .sum();
+    let eps = state["energy_per_bubble"].as_f64().unwrap();
+    assert!(
+        (sum / 100.0 - eps).abs() <= 1e-9 * eps.abs().max(1e-12),
+        "{sum} vs {eps}"
+    );
+}
+
+#[test]
+fn a_compression_beyond_the_validity_limit_is_continued_in_steps_and_a_sweep_reports_it() {
     let dir = Scratch::new("relax-too-far");
     let start = generate(&dir, 500, 0.2, 1);
     let out = dir.path("relaxed.json");
-    // 0.2 → 0.14 in one affine step overlaps some pairs beyond eq. (10): a result, exit 0.
+    // 0.2 → 0.14 in one affine step overlaps some pairs beyond eq. (10); relax then compresses
+    // in steps of 0.01 from the input, as `sweep --step 0.01` would, and gets there.
     let log = ok(&["relax", s(&start), "--phi", "0.14", "-o", s(&out)]);
     assert!(
-        log.contains("NOT converged (Morse-Witten validity exceeded"),
+        log.contains(
+            "relax: converged (one affine step exceeded the validity limit; continued through \
+             φ = 0.19, 0.18, 0.17, 0.16, 0.15)"
+        ),
         "{log}"
     );
-    assert!(
-        log.contains("Compress in steps instead: `mwfoam sweep ")
-            && log.contains("--from 0.19 --to 0.14 --step 0.01"),
-        "{log}"
-    );
-    assert!(
-        log.contains("no state at φ = 0.14 could be solved") && !log.contains("max net force"),
-        "{log}"
-    );
-    assert_eq!(json(&out)["stop"], "validity_exceeded");
-    // The same step in a sweep says so in its progress line.
+    assert!(!log.contains("Compress in steps instead"), "{log}");
+    let state = json(&out);
+    assert_eq!(state["converged"], Value::Bool(true));
+    assert_eq!(state["phi"], 0.14);
+    // The same step in a sweep (whose grid is the user's) says so in its progress line.
     let sweep = dir.path("sweep");
     let log = ok(&[
         "sweep",
@@ -585,4 +641,57 @@ fn small_demo_writes_its_report_identically_on_one_and_two_threads() {
             );
         }
     }
+}
+
+/// `mwfoam bench` writes dashboard records (smaller-is-better `{name, unit, value}`) and a
+/// rich record per case; the hexagonal case's error is against the analytic force.
+#[test]
+fn bench_writes_dashboard_and_rich_records() {
+    let dir = Scratch::new("bench");
+    let out = dir.path("bench");
+    ok(&["bench", "--only", "hexagonal/fire/1e-6", "-o", s(&out)]);
+    let board: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("benchmark.json")).unwrap())
+            .unwrap();
+    let names: Vec<&str> = board
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            assert!(r["value"].as_f64().is_some_and(|v| v >= 0.0), "{r}");
+            assert!(r["unit"].is_string(), "{r}");
+            r["name"].as_str().unwrap()
+        })
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "hexagonal/fire/1e-6 wall",
+            "hexagonal/fire/1e-6 cpu",
+            "hexagonal/fire/1e-6 iterations",
+            "hexagonal/fire/1e-6 max net force",
+            "hexagonal/fire/1e-6 error"
+        ]
+    );
+    let rich = json(&out.join("records.json"));
+    assert_eq!(rich["schema"], "mwfoam-bench/1");
+    let rec = &rich["records"][0];
+    assert_eq!(rec["converged"], 1);
+    assert!(rec["max_net_force"].as_f64().unwrap() <= 1e-6);
+    // A force-balance residual of 1e-6 γ leaves the forces within a few 1e-5 of the analytic
+    // ones (`cargo test --test hexagonal` asks 1e-4 at 1e-10 γ; the bench prints 3.1e-5).
+    assert!(rec["error"].as_f64().unwrap() < 1e-4, "{rec}");
+    assert!(rich["commit"].is_string() && rich["machine"]["cores"].as_u64().unwrap() >= 1);
+    // A filter that matches nothing is refused.
+    let code = fails(
+        &[
+            "bench",
+            "--only",
+            "nothing-like-this",
+            "-o",
+            s(&dir.path("b2")),
+        ],
+        &["no case of the quick suite"],
+    );
+    assert_eq!(code, 1);
 }

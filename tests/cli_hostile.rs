@@ -537,9 +537,9 @@ fn family9_the_output_extension_chooses_the_format_or_is_refused() {
     let d = Scratch::new("extensions");
     let st = start(&d);
     exits(
-        &["relax", s(&st), "--phi", "0.15", "-o", s(&d.path("x.xyz"))],
+        &["relax", s(&st), "--phi", "0.15", "-o", s(&d.path("x.txt"))],
         2,
-        &["--output", ".json"],
+        &["--output", ".json or .xyz or .extxyz"],
     );
     exits(
         &generate_args(s(&d.path("x.txt"))),
@@ -551,7 +551,7 @@ fn family9_the_output_extension_chooses_the_format_or_is_refused() {
         2,
         &["--output", ".svg"],
     );
-    assert!(!d.path("x.xyz").exists() && !d.path("x.txt").exists());
+    assert!(!d.path("x.txt").exists());
 }
 
 #[test]
@@ -650,7 +650,7 @@ fn family9_flags_that_contradict_each_other_exit_2_before_any_work() {
 }
 
 #[test]
-fn family9_relax_advice_for_plain_text_carries_the_box() {
+fn family9_relax_of_plain_text_far_below_its_phi_continues_instead_of_advising() {
     let d = Scratch::new("advice");
     let st = start(&d);
     let xyz = read(&st);
@@ -685,12 +685,13 @@ fn family9_relax_advice_for_plain_text_carries_the_box() {
             s(&out),
         ],
         0,
-        &["Compress in steps instead"],
+        &["one affine step exceeded the validity limit; continued through φ ="],
     );
-    assert!(
-        err.contains(&format!("`mwfoam sweep {} --box {lx} {lx} --from", s(&txt))),
-        "{err}"
-    );
+    // No advice to paste: relax compressed in steps itself and says where it went.
+    assert!(!err.contains("Compress in steps instead"), "{err}");
+    let state: serde_json::Value = serde_json::from_str(&read(&out)).unwrap();
+    assert_eq!(state["converged"], true, "{err}");
+    assert_eq!(state["phi"], 0.1, "{err}");
 }
 
 #[test]

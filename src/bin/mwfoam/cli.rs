@@ -85,6 +85,7 @@ pub enum Command {
     Hexagonal(HexagonalArgs),
     TwoBubble(TwoBubbleArgs),
     Demo(DemoArgs),
+    Bench(BenchArgs),
 }
 
 /// A liquid fraction strictly inside (0, 1).
@@ -153,9 +154,14 @@ fn output_with(s: &str, exts: &[&str], what: &str, through_ok: bool) -> Result<P
     }
 }
 
-/// `relax -o`: a JSON state.
+/// `relax -o`: a JSON state or extended XYZ.
 fn state_output(s: &str) -> Result<PathBuf, String> {
-    output_with(s, &["json"], "the relaxed state", true)
+    output_with(
+        s,
+        &["json", "xyz", "extxyz"],
+        "the relaxed state (an mwfoam JSON state, or extended XYZ for OVITO and ASE)",
+        true,
+    )
 }
 
 /// `generate -o`: extended XYZ or a JSON state.
@@ -399,6 +405,16 @@ z_nonrattler, z_isostatic, contacts as [i, j, force] with i < j, the full contac
 solver parameters, the seed (if the input records one) and this command line. A JSON state can
 be read back by relax and sweep.
 
+With `-o OUT.xyz` the relaxed state is written as extended XYZ instead (docs/formats.md): the
+same numbers per bubble, readable by OVITO and ASE, but not by relax and sweep as a state with
+contacts (they read its centres and radii).
+
+A φ far below the input's is reached by continuation when one affine step would exceed the
+validity limit of eq. (10): the input is compressed in steps of 0.01 (halved down to 1e-5
+where a step exceeds the limit), each relaxed to the tolerance, as `sweep --step 0.01` would;
+the path is printed. Only a foam that exceeds the limit at the smallest step is reported as
+past it, naming the contact.
+
 Not converging is a result, not an error: the file says why (reason), and the exit code is 0.
 Bad input exits with 1 and one line naming the file, line and value. The relaxation is one
 solve: on SIGINT or SIGTERM it stops at the next iteration and writes the state it reached
@@ -410,6 +426,7 @@ relaxation a progress line goes to stderr.
 
 Example:
   mwfoam relax start.xyz --phi 0.14 -o relaxed.json
+  mwfoam relax start.xyz --phi 0.14 -o relaxed.xyz      (for OVITO and ASE)
   mwfoam relax bubbles.txt --box 20 20 --phi 0.14 --scheme paper -o relaxed.json")
 )]
 pub struct RelaxArgs {
@@ -420,7 +437,9 @@ pub struct RelaxArgs {
     pub phi: f64,
     #[command(flatten)]
     pub solve: SolveArgs,
-    /// Output JSON state (`.json`; any other extension is refused).
+    /// Output: the JSON state (`.json`), or extended XYZ (`.xyz`, `.extxyz`: radii, per-bubble
+    /// energies, net forces, contact counts and rattlers, for OVITO and ASE; docs/formats.md);
+    /// any other extension is refused.
     #[arg(short = 'o', long = "output", value_name = "OUT.json", value_parser = state_output)]
     pub output: PathBuf,
 }
@@ -927,4 +946,51 @@ pub struct DemoArgs {
     /// depend on it.
     #[arg(long, value_name = "T", value_parser = crate::limits::threads)]
     pub threads: Option<usize>,
+}
+
+#[derive(Debug, Args)]
+#[command(
+    about = "Run the fixed, seeded benchmark suite: run time against error, as JSON for dashboards",
+    long_about = "\
+Run a fixed, seeded suite of whole relaxations and a sweep, through the same library calls as
+relax and sweep, and record for each case the wall time, the process CPU time, the iterations,
+the final residuals (eq. 13 net force, eq. 10/11) and, where an exact answer exists, the error
+against it:
+
+  hexagonal/SCHEME/TOL   the 12 × 12 hexagonal foam at Δφ = 0.01, centres perturbed by up to
+                         1e-3 R0 (seed 1), relaxed at net-force tolerances 1e-2 … 1e-8 by each
+                         scheme; error = largest relative deviation of a contact force from
+                         the analytic Morse–Witten force (docs/physics.md, Reference 2)
+  packed/N/SCHEME/TOL    CV 0.2, seed 1, packed at φ = 0.14 (generate --packed) and relaxed
+                         there: N = 100 and 1000 (and 10⁴ with --full); fire at 1e-2 … 1e-8
+                         for N = 1000; each scheme at 1e-4 (paper capped at 20 000 iterations)
+  sweep/100/fire/1e-4    100 bubbles, CV 0.2, 0.18 → 0.12 by 0.001 (61 relaxations)
+
+Writes DIR/benchmark.json, a list of {name, unit, value} records, every one smaller-is-better
+(github-action-benchmark's customSmallerIsBetter input; bencher reads it too), and
+DIR/records.json (schema mwfoam-bench/1: one record per case with N, scheme, tolerance, wall
+and CPU time, iterations, residuals, error, ε, plus the commit and the machine). Time it on an
+otherwise idle machine: docs/benchmarks.md says how to chart it across commits.
+
+The quick suite takes about a minute on 2 cores; --full adds the 10⁴-bubble relaxations and
+the paper's scheme at N = 1000 (several minutes). A signal ends it at once (no files).
+
+Example:
+  mwfoam bench -o bench
+  mwfoam bench --full --threads 1 -o bench-full
+  mwfoam bench --only hexagonal/ -o bench-hexagonal"
+)]
+pub struct BenchArgs {
+    /// The full suite (adds 10⁴-bubble relaxations and the paper's scheme at N = 1000).
+    #[arg(long)]
+    pub full: bool,
+    /// Only the cases whose name contains TEXT (e.g. `hexagonal/fire`, `packed/1000/`).
+    #[arg(long, value_name = "TEXT")]
+    pub only: Option<String>,
+    /// Worker threads (default: all cores; more than the cores are clamped to them).
+    #[arg(long, value_name = "T", value_parser = crate::limits::threads)]
+    pub threads: Option<usize>,
+    /// Output directory for benchmark.json and records.json (created if missing).
+    #[arg(short = 'o', long = "output", value_name = "DIR")]
+    pub output: PathBuf,
 }

@@ -18,6 +18,7 @@ macro_rules! log {
 }
 
 mod analyse;
+mod bench;
 mod cli;
 mod demo;
 mod ensemble;
@@ -73,6 +74,7 @@ fn main() -> ExitCode {
         Command::Hexagonal(a) => figures::run_hexagonal(&a),
         Command::TwoBubble(a) => figures::run_two_bubble(&a),
         Command::Demo(a) => demo::run(&a),
+        Command::Bench(a) => bench::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -103,6 +105,7 @@ fn prepare_output(command: &Command) -> Result<Option<lock::DirLock>, util::CliE
         Command::Analyse(a) => return lock::DirLock::acquire(&a.output).map(Some),
         Command::Hexagonal(a) => return lock::DirLock::acquire(&a.output).map(Some),
         Command::TwoBubble(a) => return lock::DirLock::acquire(&a.output).map(Some),
+        Command::Bench(a) => return lock::DirLock::acquire(&a.output).map(Some),
         Command::Generate(a) => &a.output,
         Command::Relax(a) => &a.output,
         Command::Render(a) => &a.output,

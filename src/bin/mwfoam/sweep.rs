@@ -7,9 +7,10 @@ use crate::util::{
     command_line, ensure_dir, print_warnings, reproducible_command_line, resume_hint, thread_pool,
     xyz_seed, CliError, Stop, Watch,
 };
+use mwfoam::analysis;
 use mwfoam::foam::Foam;
 use mwfoam::io::{self, StateRecord};
-use mwfoam::solver::{Progress, SolverParams, StopReason};
+use mwfoam::solver::{self, Progress, SolverParams, StopReason};
 use mwfoam::study::sweep::{check_state_names, state_name, SweepBegin};
 use mwfoam::study::{phi_grid, run_sweep, Invocation, Step, SweepObserver, SweepSpec, SweepStart};
 
@@ -90,30 +91,55 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
     let stop = Stop::install(None)?;
     let pool = thread_pool(a.solve.threads)?;
     let Input { mut foam, seed } = read_input(&a.input)?;
-    let phi_start = foam.liquid_fraction();
     let params = solver_params(&a.solve);
     let mut watch = Watch::new(Some("relax".into()), Some(&stop), &params);
-    let step = pool
-        .install(|| Step::run(&mut foam, a.phi, &params, &mut |p| watch.observe(p)))
-        .map_err(|e| CliError::from(e).in_file(&a.input.input))?;
-    let rec = StateRecord::new(
-        &foam,
-        Some(&step.report),
-        &params,
-        seed,
-        Some(command_line()),
-    );
-    io::write_state(&a.output, &rec)?;
-    let r = &step.report;
+    let walk = pool
+        .install(|| solver::relax_at(&mut foam, a.phi, &params, &mut |p| watch.observe(p)))
+        .map_err(|e| {
+            CliError::Input(format!("cannot set the liquid fraction to {}: {e}", a.phi))
+                .in_file(&a.input.input)
+        })?;
+    // The state records every iteration it took from the input, the walk's included.
+    let mut report = walk.report.clone();
+    report.iterations = walk.iterations;
+    let r = &report;
+    let is_xyz = a
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("xyz") || e.eq_ignore_ascii_case("extxyz"));
+    if is_xyz {
+        let mut extra = vec![("command", command_line())];
+        extra.extend(seed.map(|s| ("seed", s.to_string())));
+        io::write_state_xyz(&a.output, &foam, Some(r), &extra)?;
+    } else {
+        let rec = StateRecord::new(&foam, Some(r), &params, seed, Some(command_line()));
+        io::write_state(&a.output, &rec)?;
+    }
+    let via = if walk.path.len() > 1 {
+        let steps: Vec<String> = walk.path[..walk.path.len() - 1]
+            .iter()
+            .map(|p| p.to_string())
+            .collect();
+        format!(
+            " (one affine step exceeded the validity limit; continued through φ = {})",
+            steps.join(", ")
+        )
+    } else if walk.path.len() == 1 {
+        " (one affine step exceeded the validity limit; continued from the input)".to_string()
+    } else {
+        String::new()
+    };
     if r.stop == StopReason::Interrupted {
         let cause = stop.cause().expect("only a stop interrupts");
         return Err(CliError::Stopped {
             cause,
             message: format!(
-                "relax stopped after {} iterations (max net force {:.3e} γ); the state reached \
-                 is in {} (converged = false, stop = interrupted); `mwfoam relax {} --phi {} \
-                 -o …` continues from it",
+                "relax stopped after {} iterations at φ = {} (max net force {:.3e} γ){via}; \
+                 the state reached is in {} (converged = false, stop = interrupted); `mwfoam \
+                 relax {} --phi {} -o …` continues from it",
                 r.iterations,
+                walk.phi,
                 r.max_net_force,
                 a.output.display(),
                 a.output.display(),
@@ -139,41 +165,35 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
         // The file holds the unsolved start: its contacts and net forces (none for a
         // configuration without forces) say nothing about the foam at φ.
         log!(
-            "relax: {status}; no state at φ = {} could be solved ({} overlap-separating steps \
-             tried): {} holds the start, scaled to that φ",
-            a.phi,
-            r.iterations,
+            "relax: {status}{via}; no state at φ = {} could be solved ({} overlap-separating \
+             steps tried): {} holds the start, scaled to that φ",
+            walk.phi,
+            walk.report.iterations,
             a.output.display()
         );
     } else {
+        let coord = analysis::coordination(&foam);
         log!(
-            "relax: {status}; {} iterations{solves}, max net force {:.3e} γ, ε = {:.6e}, \
+            "relax: {status}{via}; {} iterations{solves}, max net force {:.3e} γ, ε = {:.6e}, \
              Z = {:.4} (without rattlers {:.4}, isostatic {:.4}), {} contacts, φ = {} → {}",
             r.iterations,
             r.max_net_force,
-            step.energy,
-            step.coord.z,
-            step.coord.z_nonrattler,
-            step.coord.z_isostatic,
-            step.coord.contacts,
-            a.phi,
+            analysis::energy_per_bubble(&foam),
+            coord.z,
+            coord.z_nonrattler,
+            coord.z_isostatic,
+            coord.contacts,
+            walk.phi,
             a.output.display()
         );
     }
     if matches!(r.stop, StopReason::ValidityExceeded { .. }) {
-        if phi_start - a.phi > SWEEP_HINT_DPHI {
+        if !walk.path.is_empty() {
             log!(
-                "relax: the start is at φ = {phi_start:.4}; compressed to {} in one affine step, \
-                 overlaps beyond what eq. (10) allows remain. Compress in steps instead: \
-                 `mwfoam sweep {}{} --from {:.2} --to {} --step 0.01 -o DIR`",
-                a.phi,
-                a.input.input.display(),
-                a.input
-                    .box_sides
-                    .as_ref()
-                    .map_or(String::new(), |b| format!(" --box {} {}", b[0], b[1])),
-                phi_start - 0.01,
-                a.phi
+                "relax: compressed in steps down to {:e} in φ, the foam still exceeds the \
+                 validity limit at φ = {}: it has no Morse–Witten equilibrium there on this path",
+                solver::PHI_STEP_MIN,
+                walk.phi
             );
         } else if a.phi <= PACKED_HINT_PHI - 0.01 + 1e-9 {
             log!(
@@ -190,10 +210,6 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
     }
     Ok(())
 }
-
-/// A relaxation that fails the validity limit after a compression by more than this gets a
-/// hint to compress in steps (a sweep).
-const SWEEP_HINT_DPHI: f64 = 0.015;
 
 /// A relaxation at 0.01 or more below this φ that fails the validity limit without such a
 /// compression gets a hint to make the foam here and sweep down: `generate --packed` starts
