@@ -1,0 +1,141 @@
+"""Type stubs of mwfoam (the compiled core is mwfoam._mwfoam)."""
+
+from os import PathLike
+from typing import Dict, Optional, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+_Path = Union[str, PathLike[str]]
+_Floats = npt.ArrayLike
+Table = Dict[str, np.ndarray]
+"""A table: a dict of equal-length 1-D numpy arrays (``pandas.DataFrame(table)`` takes it)."""
+
+class Stop:
+    """A stop token: set it (from another thread, a callback or a signal handler) and a
+    running ``Foam.relax`` or ``generate(..., packed=True)`` stops at its next iteration."""
+
+    def __init__(self) -> None: ...
+    def set(self) -> None:
+        """Ask every relaxation watching this token to stop at its next iteration."""
+    def clear(self) -> None:
+        """Clear the token, so that it can watch another relaxation."""
+    def is_set(self) -> bool:
+        """Whether the token is set."""
+
+class Result:
+    """The outcome of ``Foam.relax``: the solver's report and the observables reached."""
+
+    converged: bool
+    """All equilibrium conditions hold (eqs. 10, 11, 13 within the tolerance, F ≥ 0, eq. 17)."""
+    stop: str
+    """Why it stopped: converged, iteration_cap, validity_exceeded, non_finite, diverged,
+    conditions_failed or interrupted."""
+    reason: str
+    """The library's sentence for ``stop``."""
+    iterations: int
+    """FIRE steps (or paper iterations)."""
+    max_net_force: float
+    """Largest net force |eq. 13| on a bubble, in γ."""
+    energy_per_bubble: float
+    """ε of eq. (18) per bubble, in units of 4π R0 γ."""
+    z: float
+    """Z = 2M/N."""
+    z_nonrattler: float
+    """Z without rattlers (bubbles with < 3 contacts, removed recursively)."""
+    z_isostatic: float
+    """Z_c = 4 (1 − 1/N') over the N' non-rattlers."""
+    n_contacts: int
+    n_rattlers: int
+    contacts_added: int
+    """Contacts of the final network absent from the starting one."""
+    contacts_removed: int
+    """Contacts of the starting network absent from the final one."""
+    kept_start: bool
+    """No iterate could be solved: the foam is the start, scaled to φ."""
+    phi: float
+    """Liquid fraction of the state."""
+    scheme: str
+    energies: npt.NDArray[np.float64]
+    """(N,) energy ε_i of every bubble, eq. (18)."""
+    net_forces: npt.NDArray[np.float64]
+    """(N, 2) net force on every bubble, eq. (13)."""
+    contact_numbers: npt.NDArray[np.int64]
+    """(N,) contacts of every bubble."""
+    rattlers: npt.NDArray[np.bool_]
+    """(N,) whether each bubble is a rattler."""
+    contacts: Table
+    """The contact table: i, j (i < j), shift_x, shift_y (image of j), force, x_ij, x_ji."""
+
+class Foam:
+    """A foam: bubbles (centres, radii) in a periodic box, with their contact network.
+
+    ``positions`` (N, 2), ``radii`` (N,), ``box`` (Lx, Ly), in units of R0. Checked as a file
+    is (≥ 2 bubbles, finite positions, positive radii, every diameter below half the shorter
+    side, no coincident centres); centres are wrapped into the box. No contacts until
+    ``relax``."""
+
+    def __init__(self, positions: _Floats, radii: _Floats, box: Tuple[float, float]) -> None: ...
+    @property
+    def positions(self) -> npt.NDArray[np.float64]:
+        """Bubble centres, (N, 2) (a copy)."""
+    @property
+    def radii(self) -> npt.NDArray[np.float64]:
+        """Undeformed radii, (N,) (a copy)."""
+    @property
+    def box(self) -> Tuple[float, float]:
+        """Box sides (Lx, Ly)."""
+    @property
+    def phi(self) -> float:
+        """Liquid fraction φ = 1 − Σ π R_i² / (Lx Ly)."""
+    @property
+    def seed(self) -> Optional[int]:
+        """The seed that generated the configuration, if known."""
+    @property
+    def contacts(self) -> Table:
+        """The contact table: i, j (i < j), shift_x, shift_y (image of j), force, x_ij, x_ji."""
+    def net_forces(self) -> npt.NDArray[np.float64]:
+        """Net force on every bubble, eq. (13), (N, 2)."""
+    def __len__(self) -> int: ...
+    def copy(self) -> "Foam":
+        """An independent copy."""
+    def relax(
+        self,
+        phi: Optional[float] = None,
+        scheme: str = "fire",
+        tolerance: float = 1e-4,
+        max_iterations: int = 200_000,
+        threads: Optional[int] = None,
+        stop: Optional[Stop] = None,
+    ) -> Result:
+        """Relax in place to the Morse–Witten equilibrium, as ``mwfoam relax`` does.
+
+        ``phi``: first rescale box and centres affinely to this liquid fraction. ``scheme``:
+        "fire", "newton" or "paper". ``tolerance``: largest net force allowed (γ).
+        Not converging is a result, not an exception. The GIL is released; on Ctrl-C the
+        relaxation stops at its next iteration, the foam keeps the iterate reached, and
+        ``KeyboardInterrupt`` propagates with the interrupted ``Result`` as ``.result``.
+        A set ``stop`` returns that ``Result`` instead. Bad arguments raise ``ValueError``."""
+    def write(self, path: _Path) -> None:
+        """Write ``.json`` (mwfoam state with the last relax's outcome, as ``mwfoam relax -o``)
+        or ``.xyz``/``.extxyz`` (extended XYZ), atomically."""
+
+def read(path: _Path, box: Optional[Tuple[float, float]] = None) -> Foam:
+    """Read ``.json`` (state: contacts kept), ``.xyz``/``.extxyz``, or plain ``x y r`` text
+    (needs ``box``), as ``mwfoam relax`` reads its input. Reader warnings become Python
+    warnings; errors name the file, line and value."""
+
+def generate(
+    n: int,
+    polydispersity: float,
+    phi: float,
+    seed: int,
+    packed: bool = False,
+    aspect: float = 1.0,
+    stop: Optional[Stop] = None,
+) -> Foam:
+    """Random foam as ``mwfoam generate``: log-normal radii of CV ``polydispersity`` (mean 1),
+    liquid fraction ``phi``, box aspect Lx/Ly; deterministic for ``seed``. ``packed=True``: a
+    soft-disk packing at φ (jammed start down to φ = 0.13; relax it at the same φ)."""

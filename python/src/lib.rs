@@ -1,0 +1,601 @@
+//! `mwfoam._mwfoam`, the compiled core of the `mwfoam` Python package: a thin PyO3 layer over
+//! the mwfoam crate, with no physics of its own.
+//!
+//! - Arrays cross as numpy arrays (`float64`, `int64`, `bool`), copied once each way: into
+//!   the crate's foam when one is built, out of it when a result is read.
+//! - Relaxations and packings run with the GIL released. Their observer
+//!   ([`mwfoam::solver::relax_observed`], [`mwfoam::generate::soft_disk_packing_observed`])
+//!   stops them at the next iteration when a [`Stop`] is set, or when a Python signal handler
+//!   raises (Ctrl-C), which it runs every [`SIGNAL_CHECK_EVERY`].
+//! - Library errors become Python exceptions carrying the library's message: `ValueError`
+//!   for bad input, `OSError` (or `FileNotFoundError`, `PermissionError`) for files.
+
+use mwfoam::analysis;
+use mwfoam::bubbles::Bubbles;
+use mwfoam::foam::Foam;
+use mwfoam::generate::{random_unjammed_in, soft_disk_packing_observed, GenerateError};
+use mwfoam::io::{self, IoError, StateRecord};
+use mwfoam::math::Vec2;
+use mwfoam::solver::{self, Control, Progress, Scheme, SolveReport, SolverParams};
+use mwfoam::space::PeriodicBox;
+use numpy::{AllowTypeChange, PyArray1, PyArrayLike1, PyArrayLike2, PyArrayMethods};
+use pyo3::exceptions::{
+    PyFileNotFoundError, PyOSError, PyPermissionError, PyUserWarning, PyValueError,
+};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// How often a running relaxation or packing takes the GIL to run Python's signal handlers.
+const SIGNAL_CHECK_EVERY: Duration = Duration::from_millis(50);
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// An I/O error of the library as `OSError` (its file-system failures) or `ValueError` (bad
+/// content), with the library's message, which names the file, line or field.
+fn io_error(e: IoError) -> PyErr {
+    let message = e.to_string();
+    match &e {
+        IoError::Io { source, .. } => match source.kind() {
+            std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(message),
+            std::io::ErrorKind::PermissionDenied => PyPermissionError::new_err(message),
+            _ => PyOSError::new_err(message),
+        },
+        _ => PyValueError::new_err(message),
+    }
+}
+
+/// Hand the readers' warnings to Python's `warnings` module.
+fn warn_all(py: Python<'_>, warnings: &[String]) -> PyResult<()> {
+    let category = py.get_type::<PyUserWarning>();
+    for w in warnings {
+        let message = std::ffi::CString::new(w.as_str()).map_err(value_error)?;
+        PyErr::warn(py, &category, &message, 1)?;
+    }
+    Ok(())
+}
+
+/// A stop token: set it (from another thread, a callback or a signal handler) and a running
+/// `Foam.relax` or `generate(..., packed=True)` stops at its next iteration.
+#[pyclass(module = "mwfoam", frozen)]
+struct Stop {
+    flag: Arc<AtomicBool>,
+}
+
+#[pymethods]
+impl Stop {
+    #[new]
+    fn new() -> Self {
+        Self {
+            flag: Arc::new(AtomicBool::new(false)),
+        }
+    }
+
+    /// Ask every relaxation watching this token to stop at its next iteration.
+    fn set(&self) {
+        self.flag.store(true, Ordering::SeqCst);
+    }
+
+    /// Clear the token, so that it can watch another relaxation.
+    fn clear(&self) {
+        self.flag.store(false, Ordering::SeqCst);
+    }
+
+    /// Whether the token is set.
+    fn is_set(&self) -> bool {
+        self.flag.load(Ordering::SeqCst)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Stop(is_set={})", if self.is_set() { "True" } else { "False" })
+    }
+}
+
+/// The observer of a detached relaxation: stops on the token, or when a Python signal
+/// handler raised (the exception is kept to be raised once the GIL is back).
+struct Watch {
+    flag: Option<Arc<AtomicBool>>,
+    next_check: Instant,
+    raised: Option<PyErr>,
+}
+
+impl Watch {
+    fn new(stop: Option<&Stop>) -> Self {
+        Self {
+            flag: stop.map(|s| s.flag.clone()),
+            next_check: Instant::now() + SIGNAL_CHECK_EVERY,
+            raised: None,
+        }
+    }
+
+    fn observe(&mut self, _: &Progress) -> Control {
+        if self.raised.is_some() || self.flag.as_ref().is_some_and(|f| f.load(Ordering::SeqCst)) {
+            return Control::Stop;
+        }
+        if Instant::now() >= self.next_check {
+            if let Err(e) = Python::attach(|py| py.check_signals()) {
+                self.raised = Some(e);
+                return Control::Stop;
+            }
+            // Checked again after the handlers ran: one of them may have set the token.
+            if self.flag.as_ref().is_some_and(|f| f.load(Ordering::SeqCst)) {
+                return Control::Stop;
+            }
+            self.next_check = Instant::now() + SIGNAL_CHECK_EVERY;
+        }
+        Control::Continue
+    }
+}
+
+/// Run `f` on a pool of `threads` workers, or on rayon's global pool (all cores) if None.
+/// Results never depend on the number (the crate's rule).
+fn on_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
+    match threads {
+        None => Ok(f()),
+        Some(0) => Err(PyValueError::new_err(
+            "threads = 0: need at least one thread",
+        )),
+        Some(n) => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| PyValueError::new_err(format!("cannot start the thread pool: {e}")))?;
+            Ok(pool.install(f))
+        }
+    }
+}
+
+fn vec2_array<'py>(py: Python<'py>, v: &[Vec2]) -> PyResult<Bound<'py, PyAny>> {
+    let flat: Vec<f64> = v.iter().flat_map(|p| [p.x, p.y]).collect();
+    Ok(PyArray1::from_vec(py, flat)
+        .reshape([v.len(), 2])?
+        .into_any())
+}
+
+fn int_array<'py>(py: Python<'py>, v: impl Iterator<Item = usize>) -> Bound<'py, PyAny> {
+    PyArray1::from_vec(py, v.map(|x| x as i64).collect::<Vec<_>>()).into_any()
+}
+
+/// The contacts of `record` as a dict of equal-length 1-D arrays (a table: `pandas.DataFrame`
+/// takes it as is), in the state file's orientation: `i < j`, `shift_x`, `shift_y` the image
+/// of `j`, `x_ij` the deformation of `i`, `x_ji` that of `j`.
+fn contacts_table<'py>(py: Python<'py>, record: &StateRecord) -> PyResult<Bound<'py, PyDict>> {
+    let d = &record.contact_details;
+    let table = PyDict::new(py);
+    table.set_item("i", int_array(py, d.iter().map(|c| c.i)))?;
+    table.set_item("j", int_array(py, d.iter().map(|c| c.j)))?;
+    let shift = |k: usize| d.iter().map(|c| c.shift[k] as i64).collect::<Vec<_>>();
+    table.set_item("shift_x", PyArray1::from_vec(py, shift(0)))?;
+    table.set_item("shift_y", PyArray1::from_vec(py, shift(1)))?;
+    let real = |f: fn(&io::ContactDetail) -> f64| d.iter().map(f).collect::<Vec<_>>();
+    table.set_item("force", PyArray1::from_vec(py, real(|c| c.force)))?;
+    table.set_item("x_ij", PyArray1::from_vec(py, real(|c| c.x_ij)))?;
+    table.set_item("x_ji", PyArray1::from_vec(py, real(|c| c.x_ji)))?;
+    Ok(table)
+}
+
+/// The last solve of a foam, which `Foam.write` records in a JSON state.
+#[derive(Clone)]
+struct Solved {
+    report: SolveReport,
+    params: SolverParams,
+}
+
+/// A foam: bubbles (centres, radii) in a periodic box, with their contact network.
+///
+/// Foam(positions, radii, box): positions an (N, 2) array, radii an (N,) array, box the
+/// sides (Lx, Ly), in units of the mean radius R0. The input is checked as a file is
+/// (at least 2 bubbles, finite positions, finite positive radii, a positive box, every
+/// diameter below half the shorter side, no coincident centres); centres are wrapped into
+/// the box. A foam built here has no contacts; `relax` finds them.
+#[pyclass(name = "Foam", module = "mwfoam")]
+#[derive(Clone)]
+struct PyFoam {
+    foam: Foam,
+    seed: Option<u64>,
+    solved: Option<Solved>,
+}
+
+impl PyFoam {
+    fn new_unsolved(foam: Foam, seed: Option<u64>) -> Self {
+        Self {
+            foam,
+            seed,
+            solved: None,
+        }
+    }
+
+    fn record(&self) -> StateRecord {
+        let (report, params) = match &self.solved {
+            Some(s) => (Some(&s.report), s.params),
+            None => (None, SolverParams::default()),
+        };
+        StateRecord::new(&self.foam, report, &params, self.seed, None)
+    }
+}
+
+#[pymethods]
+impl PyFoam {
+    #[new]
+    #[pyo3(signature = (positions, radii, r#box))]
+    fn py_new(
+        py: Python<'_>,
+        positions: PyArrayLike2<'_, f64, AllowTypeChange>,
+        radii: PyArrayLike1<'_, f64, AllowTypeChange>,
+        r#box: (f64, f64),
+    ) -> PyResult<Self> {
+        let p = positions.as_array();
+        if p.ncols() != 2 {
+            return Err(PyValueError::new_err(format!(
+                "positions must have shape (N, 2), got ({}, {})",
+                p.nrows(),
+                p.ncols()
+            )));
+        }
+        let centres: Vec<Vec2> = p.rows().into_iter().map(|r| Vec2::new(r[0], r[1])).collect();
+        let radii: Vec<f64> = radii.as_array().iter().copied().collect();
+        let bx = PeriodicBox::new(r#box.0, r#box.1).map_err(value_error)?;
+        let bubbles = Bubbles::new(centres, radii).map_err(value_error)?;
+        let foam = Foam::new(bx, bubbles).map_err(value_error)?;
+        // The readers' remaining checks (coincident centres) and warnings (a radius column
+        // that is a diameter) by the readers' own code: through the record of a state file.
+        let record = StateRecord::new(&foam, None, &SolverParams::default(), None, None);
+        let loaded = record
+            .to_loaded(Path::new("mwfoam.Foam"))
+            .map_err(io_error)?;
+        warn_all(py, &loaded.warnings)?;
+        Ok(Self::new_unsolved(loaded.foam, None))
+    }
+
+    /// Bubble centres, an (N, 2) array (a copy).
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        vec2_array(py, self.foam.positions())
+    }
+
+    /// Undeformed radii R_i, an (N,) array (a copy).
+    #[getter]
+    fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.foam.radii())
+    }
+
+    /// Box sides (Lx, Ly).
+    #[getter]
+    fn r#box(&self) -> (f64, f64) {
+        let b = self.foam.periodic_box();
+        (b.lx(), b.ly())
+    }
+
+    /// Liquid fraction φ = 1 − Σ π R_i² / (Lx Ly).
+    #[getter]
+    fn phi(&self) -> f64 {
+        self.foam.liquid_fraction()
+    }
+
+    /// The seed that generated the configuration, if known (recorded by `write`).
+    #[getter]
+    fn seed(&self) -> Option<u64> {
+        self.seed
+    }
+
+    /// The contact network as a table (dict of equal-length arrays): `i`, `j` (i < j),
+    /// `shift_x`, `shift_y` (image of j), `force` F_ij, `x_ij`, `x_ji` (deformations of i, j).
+    #[getter]
+    fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        contacts_table(py, &self.record())
+    }
+
+    /// Net force on every bubble, eq. (13), an (N, 2) array.
+    fn net_forces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        vec2_array(py, &self.foam.net_forces())
+    }
+
+    fn __len__(&self) -> usize {
+        self.foam.len()
+    }
+
+    fn __repr__(&self) -> String {
+        let (lx, ly) = self.r#box();
+        format!(
+            "Foam(n={}, box=({lx}, {ly}), phi={}, contacts={})",
+            self.foam.len(),
+            self.foam.liquid_fraction(),
+            self.record().contact_details.len()
+        )
+    }
+
+    /// An independent copy.
+    fn copy(&self) -> Self {
+        self.clone()
+    }
+
+    fn __copy__(&self) -> Self {
+        self.clone()
+    }
+
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.clone()
+    }
+
+    /// Relax the foam in place to the Morse–Witten equilibrium, as `mwfoam relax` does.
+    ///
+    /// phi: if given, the box and centres are first rescaled affinely to this liquid
+    /// fraction (radii fixed); scheme: "fire" (default), "newton" or "paper"; tolerance: the
+    /// largest net force allowed, in γ (the other equilibrium conditions are checked too);
+    /// max_iterations: the iteration cap; threads: worker threads (default all cores;
+    /// results do not depend on it); stop: a `Stop` token that ends the relaxation at its
+    /// next iteration.
+    ///
+    /// Not converging is a result (`converged` False, `stop` and `reason` say why), not an
+    /// exception. The GIL is released while it runs. On Ctrl-C (or any exception raised by a
+    /// signal handler) it stops at the next iteration, the foam keeps the iterate reached
+    /// (relaxing it again continues), and the exception propagates with the interrupted
+    /// `Result` as its attribute `result`. Bad arguments raise `ValueError`.
+    #[pyo3(signature = (phi=None, scheme="fire", tolerance=1e-4, max_iterations=200_000, threads=None, stop=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn relax(
+        &mut self,
+        py: Python<'_>,
+        phi: Option<f64>,
+        scheme: &str,
+        tolerance: f64,
+        max_iterations: usize,
+        threads: Option<usize>,
+        stop: Option<PyRef<'_, Stop>>,
+    ) -> PyResult<RelaxResult> {
+        let scheme: Scheme = scheme.parse().map_err(PyValueError::new_err)?;
+        if !(tolerance.is_finite() && tolerance > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "tolerance {tolerance} must be finite and > 0"
+            )));
+        }
+        let mut params = SolverParams {
+            scheme,
+            max_iterations,
+            ..SolverParams::default()
+        };
+        params.tolerances.net_force = tolerance;
+        if let Some(phi) = phi {
+            self.foam.set_liquid_fraction(phi).map_err(|e| {
+                PyValueError::new_err(format!("cannot set the liquid fraction to {phi}: {e}"))
+            })?;
+        }
+        let mut watch = Watch::new(stop.as_deref());
+        let foam = &mut self.foam;
+        let report = py.detach(|| {
+            on_threads(threads, || {
+                solver::relax_observed(foam, &params, &mut |p| watch.observe(p))
+            })
+        })?;
+        // Centres in the box, as a state file holds them (contact shifts follow).
+        self.foam.wrap_positions();
+        self.solved = Some(Solved { report, params });
+        let result = RelaxResult::new(py, self)?;
+        match watch.raised {
+            None => Ok(result),
+            Some(e) => {
+                e.value(py).setattr("result", Py::new(py, result)?)?;
+                Err(e)
+            }
+        }
+    }
+
+    /// Write the foam: `.json` an mwfoam state (schema mwfoam-state/1, with the outcome and
+    /// parameters of the last `relax`, as `mwfoam relax -o` writes it), `.xyz`/`.extxyz`
+    /// extended XYZ (OVITO). Atomic: a temporary file, then renamed.
+    fn write(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase());
+        py.detach(|| match ext.as_deref() {
+            Some("json") => io::write_state(&path, &self.record()).map_err(io_error),
+            Some("xyz") | Some("extxyz") => {
+                let extra: Vec<(&str, String)> =
+                    self.seed.map(|s| ("seed", s.to_string())).into_iter().collect();
+                io::write_xyz(&path, &self.foam, &extra).map_err(io_error)
+            }
+            _ => Err(PyValueError::new_err(format!(
+                "{}: unknown format: write .json (an mwfoam state) or .xyz (extended XYZ)",
+                path.display()
+            ))),
+        })
+    }
+}
+
+/// The outcome of `Foam.relax`: the solver's report and the observables of the state reached.
+///
+/// Scalars: `converged`, `stop` (machine-readable: converged, iteration_cap,
+/// validity_exceeded, non_finite, diverged, conditions_failed, interrupted), `reason` (the
+/// library's sentence), `iterations`, `max_net_force` (γ), `energy_per_bubble` (ε of
+/// eq. 18 per bubble, units 4π R0 γ), `z`, `z_nonrattler`, `z_isostatic`, `n_contacts`,
+/// `n_rattlers`, `contacts_added`, `contacts_removed`, `kept_start`, `phi`, `scheme`.
+/// Per-bubble arrays: `energies` (N,), `net_forces` (N, 2), `contact_numbers` (N,),
+/// `rattlers` (N,) bool. `contacts`: the contact table, as `Foam.contacts`.
+#[pyclass(name = "Result", module = "mwfoam", frozen, get_all)]
+struct RelaxResult {
+    converged: bool,
+    stop: String,
+    reason: String,
+    iterations: usize,
+    max_net_force: f64,
+    energy_per_bubble: f64,
+    z: f64,
+    z_nonrattler: f64,
+    z_isostatic: f64,
+    n_contacts: usize,
+    n_rattlers: usize,
+    contacts_added: usize,
+    contacts_removed: usize,
+    kept_start: bool,
+    phi: f64,
+    scheme: String,
+    energies: Py<PyAny>,
+    net_forces: Py<PyAny>,
+    contact_numbers: Py<PyAny>,
+    rattlers: Py<PyAny>,
+    contacts: Py<PyDict>,
+}
+
+impl RelaxResult {
+    fn new(py: Python<'_>, foam: &PyFoam) -> PyResult<Self> {
+        let solved = foam.solved.as_ref().expect("a result follows a solve");
+        let r = &solved.report;
+        let record = foam.record();
+        let f = &foam.foam;
+        Ok(Self {
+            converged: r.converged,
+            stop: r.stop.code().to_string(),
+            reason: r.stop.to_string(),
+            iterations: r.iterations,
+            max_net_force: r.max_net_force,
+            energy_per_bubble: record.energy_per_bubble,
+            z: record.z,
+            z_nonrattler: record.z_nonrattler,
+            z_isostatic: record.z_isostatic,
+            n_contacts: record.contact_details.len(),
+            n_rattlers: record.n_rattlers.unwrap_or_default(),
+            contacts_added: r.contacts_added,
+            contacts_removed: r.contacts_removed,
+            kept_start: r.kept_start,
+            phi: record.phi,
+            scheme: r.scheme.name().to_string(),
+            energies: PyArray1::from_slice(py, &record.bubble_energy)
+                .into_any()
+                .unbind(),
+            net_forces: vec2_array(py, &f.net_forces())?.unbind(),
+            contact_numbers: int_array(py, analysis::contact_numbers(f).into_iter()).unbind(),
+            rattlers: PyArray1::from_vec(py, analysis::rattlers(f))
+                .into_any()
+                .unbind(),
+            contacts: contacts_table(py, &record)?.unbind(),
+        })
+    }
+}
+
+#[pymethods]
+impl RelaxResult {
+    fn __repr__(&self) -> String {
+        format!(
+            "Result(converged={}, stop={:?}, iterations={}, max_net_force={:e}, \
+             energy_per_bubble={:e}, z={}, phi={})",
+            if self.converged { "True" } else { "False" },
+            self.stop,
+            self.iterations,
+            self.max_net_force,
+            self.energy_per_bubble,
+            self.z,
+            self.phi
+        )
+    }
+}
+
+/// The `seed=` of an extended XYZ comment line (line 2), as `mwfoam generate` writes it.
+fn xyz_seed(path: &Path) -> Option<u64> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let comment = text.lines().nth(1)?;
+    comment.split_whitespace().find_map(|w| {
+        let (k, v) = w.split_once('=')?;
+        k.eq_ignore_ascii_case("seed")
+            .then(|| v.trim_matches('"').parse().ok())
+            .flatten()
+    })
+}
+
+/// Read a foam as `mwfoam relax` reads its input: `.json` an mwfoam state (contacts, forces
+/// and deformations kept, so relaxing it continues from it), `.xyz`/`.extxyz` extended XYZ,
+/// anything else plain `x y r` text, which needs `box=(Lx, Ly)`. The readers' warnings
+/// (e.g. a radius column that is a diameter) become Python warnings; errors name the file,
+/// line and value.
+#[pyfunction]
+#[pyo3(signature = (path, r#box=None))]
+fn read(py: Python<'_>, path: PathBuf, r#box: Option<(f64, f64)>) -> PyResult<PyFoam> {
+    let is = |exts: &[&str]| {
+        path.extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| exts.iter().any(|x| e.eq_ignore_ascii_case(x)))
+    };
+    let (loaded, seed) = py.detach(|| {
+        if is(&["json"]) && r#box.is_none() {
+            io::read_state_record(&path).map(|(loaded, rec)| (loaded, rec.seed))
+        } else {
+            let seed = if is(&["xyz", "extxyz"]) {
+                xyz_seed(&path)
+            } else {
+                None
+            };
+            io::read_input(&path, r#box).map(|loaded| (loaded, seed))
+        }
+    })
+    .map_err(io_error)?;
+    warn_all(py, &loaded.warnings)?;
+    Ok(PyFoam::new_unsolved(loaded.foam, seed))
+}
+
+/// Generate a random foam as `mwfoam generate` does: n bubbles with log-normal radii of
+/// coefficient of variation `polydispersity` (mean exactly 1 = R0) at liquid fraction `phi`
+/// in a box of aspect Lx/Ly = `aspect`; deterministic for `seed`.
+///
+/// packed=False: overlap-free and unjammed (φ ≳ 0.17). packed=True: a soft-disk packing at
+/// φ, the start of a jammed foam down to φ = 0.13 (relax it at the same φ). The GIL is
+/// released; a packing stops on Ctrl-C or `stop` like a relaxation (nothing is returned,
+/// the exception propagates; a set `stop` raises `InterruptedError`).
+#[pyfunction]
+#[pyo3(signature = (n, polydispersity, phi, seed, packed=false, aspect=1.0, stop=None))]
+#[allow(clippy::too_many_arguments)]
+fn generate(
+    py: Python<'_>,
+    n: usize,
+    polydispersity: f64,
+    phi: f64,
+    seed: u64,
+    packed: bool,
+    aspect: f64,
+    stop: Option<PyRef<'_, Stop>>,
+) -> PyResult<PyFoam> {
+    if n < 2 {
+        return Err(PyValueError::new_err(format!(
+            "n = {n}: a foam needs at least 2 bubbles"
+        )));
+    }
+    let mut watch = Watch::new(stop.as_deref());
+    let made = py.detach(|| {
+        if packed {
+            soft_disk_packing_observed(n, polydispersity, phi, aspect, seed, &mut |p| {
+                watch.observe(p)
+            })
+            .map(|p| p.foam)
+        } else {
+            random_unjammed_in(n, polydispersity, phi, aspect, seed)
+        }
+    });
+    if let Some(e) = watch.raised {
+        return Err(e);
+    }
+    match made {
+        Ok(foam) => Ok(PyFoam::new_unsolved(foam, Some(seed))),
+        Err(e @ GenerateError::Interrupted { .. }) => {
+            Err(pyo3::exceptions::PyInterruptedError::new_err(e.to_string()))
+        }
+        Err(e) => Err(PyValueError::new_err(format!(
+            "cannot generate {n} bubbles at φ = {phi} with polydispersity {polydispersity}, \
+             aspect {aspect} (seed {seed}): {e}"
+        ))),
+    }
+}
+
+#[pymodule]
+fn _mwfoam(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyFoam>()?;
+    m.add_class::<RelaxResult>()?;
+    m.add_class::<Stop>()?;
+    m.add_function(wrap_pyfunction!(read, m)?)?;
+    m.add_function(wrap_pyfunction!(generate, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

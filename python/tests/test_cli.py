@@ -1,0 +1,51 @@
+"""The package computes what the command line computes, bit for bit."""
+
+import json
+
+import pytest
+
+import mwfoam
+
+
+@pytest.mark.parametrize("scheme", ["fire", "newton"])
+def test_a_relaxation_writes_the_state_the_cli_writes(tmp_path, cli, scheme):
+    cli("generate", "--n", 80, "--polydispersity", 0.2, "--phi", 0.2, "--seed", 3,
+        "-o", "start.json", cwd=tmp_path)
+    cli("relax", "start.json", "--phi", 0.15, "--scheme", scheme, "--tolerance", 1e-6,
+        "-o", "cli.json", cwd=tmp_path)
+
+    foam = mwfoam.read(tmp_path / "start.json")
+    result = foam.relax(phi=0.15, scheme=scheme, tolerance=1e-6)
+    foam.write(tmp_path / "py.json")
+
+    from_cli = json.loads((tmp_path / "cli.json").read_text())
+    from_py = json.loads((tmp_path / "py.json").read_text())
+    assert from_cli.pop("command").startswith("mwfoam relax")
+    assert from_py.pop("command") is None
+    assert from_py == from_cli  # every number, parsed back to the same float64
+    # and the files' text too, but for the command line
+    cli_text = (tmp_path / "cli.json").read_text().splitlines()
+    py_text = (tmp_path / "py.json").read_text().splitlines()
+    differ = [(a, b) for a, b in zip(cli_text, py_text) if a != b]
+    assert len(cli_text) == len(py_text)
+    assert len(differ) == 1 and '"command"' in differ[0][0], differ[:3]
+    assert result.converged and from_cli["converged"] is True
+    assert result.iterations == from_cli["iterations"] > 0
+    assert result.energy_per_bubble == from_cli["energy_per_bubble"]
+    assert result.energies.tolist() == from_cli["bubble_energy"]
+
+
+def test_generate_makes_the_cli_s_configuration(tmp_path, cli):
+    cli("generate", "--n", 50, "--polydispersity", 0.25, "--phi", 0.22, "--seed", 11,
+        "--aspect", 1.5, "-o", "start.json", cwd=tmp_path)
+    cli("generate", "--n", 50, "--polydispersity", 0.25, "--phi", 0.14, "--seed", 11,
+        "--packed", "-o", "packed.json", cwd=tmp_path)
+    for name, foam in [
+        ("start.json", mwfoam.generate(50, 0.25, 0.22, seed=11, aspect=1.5)),
+        ("packed.json", mwfoam.generate(50, 0.25, 0.14, seed=11, packed=True)),
+    ]:
+        state = json.loads((tmp_path / name).read_text())
+        assert list(foam.box) == state["box"], name
+        assert foam.radii.tolist() == state["radii"], name
+        assert foam.positions.tolist() == state["positions"], name
+        assert foam.seed == state["seed"] == 11

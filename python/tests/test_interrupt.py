@@ -1,0 +1,106 @@
+"""A relaxation stops cleanly: on a Stop token, or on a signal, with the iterate reached kept."""
+
+import os
+import signal
+import threading
+import time
+
+import pytest
+
+import mwfoam
+
+
+def unsettled_foam():
+    """A jammed foam the paper's scheme does not settle (README): it runs until stopped."""
+    return mwfoam.generate(200, 0.2, 0.14, seed=1, packed=True)
+
+
+LONG = dict(scheme="paper", max_iterations=10**9)
+
+
+def test_a_set_stop_returns_an_interrupted_result_and_the_foam_relaxes_on():
+    foam = mwfoam.generate(100, 0.2, 0.2, seed=2)
+    stop = mwfoam.Stop()
+    stop.set()
+    # Relaxed where it was generated (no overlaps to separate first): it stops at once.
+    r = foam.relax(stop=stop)
+    assert not r.converged and r.stop == "interrupted" and r.reason == "interrupted"
+    assert r.iterations == 0
+    stop.clear()
+    again = foam.relax(phi=0.15, stop=stop)
+    assert again.converged, again.reason
+
+
+def test_a_stop_set_from_another_thread_ends_a_long_relaxation():
+    foam = unsettled_foam()
+    stop = mwfoam.Stop()
+    timer = threading.Timer(0.5, stop.set)
+    timer.start()
+    r = foam.relax(**LONG, stop=stop)
+    timer.join()
+    assert r.stop == "interrupted" and not r.converged
+    assert r.iterations > 0
+    assert foam.phi == pytest.approx(0.14, abs=1e-12)
+
+
+def test_the_gil_is_released_while_relaxing():
+    foam = unsettled_foam()
+    stop = mwfoam.Stop()
+    ticks = []
+    worker = threading.Thread(target=lambda: ticks.append(foam.relax(**LONG, stop=stop)))
+    worker.start()
+    t0 = time.monotonic()
+    counted = 0
+    while time.monotonic() - t0 < 0.5:
+        counted += 1  # Python runs here while the relaxation runs there
+    stop.set()
+    worker.join(timeout=30)
+    assert not worker.is_alive()
+    assert ticks[0].stop == "interrupted"
+    assert counted > 1000
+
+
+def kill_later(seconds, sig=signal.SIGINT):
+    timer = threading.Timer(seconds, lambda: os.kill(os.getpid(), sig))
+    timer.start()
+    return timer
+
+
+def test_ctrl_c_stops_the_relaxation_and_raises_with_the_result():
+    foam = unsettled_foam()
+    rescue = mwfoam.Stop()  # ends the test if the signal were not seen
+    rescue_timer = threading.Timer(60, rescue.set)
+    rescue_timer.start()
+    timer = kill_later(0.5)
+    try:
+        with pytest.raises(KeyboardInterrupt) as caught:
+            foam.relax(**LONG, stop=rescue)
+    finally:
+        timer.join()
+        rescue_timer.cancel()
+    assert not rescue.is_set()
+    r = caught.value.result
+    assert r.stop == "interrupted" and not r.converged and r.iterations > 0
+    # The foam holds that iterate, a state like any other.
+    assert len(foam) == 200 and foam.phi == pytest.approx(0.14, abs=1e-12)
+    assert foam.contacts["i"].size == r.n_contacts
+
+
+def test_a_signal_handler_that_sets_a_stop_returns_the_interrupted_result():
+    foam = unsettled_foam()
+    stop = mwfoam.Stop()
+    previous = signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    try:
+        timer = kill_later(0.5, signal.SIGTERM)
+        r = foam.relax(**LONG, stop=stop)
+        timer.join()
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert r.stop == "interrupted" and r.iterations > 0
+
+
+def test_a_packing_stops_on_a_set_stop():
+    stop = mwfoam.Stop()
+    stop.set()
+    with pytest.raises(InterruptedError, match="stopped by its observer"):
+        mwfoam.generate(2000, 0.2, 0.14, seed=1, packed=True, stop=stop)
