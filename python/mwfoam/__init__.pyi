@@ -14,16 +14,19 @@ Table = Dict[str, np.ndarray]
 """A table: a dict of equal-length 1-D numpy arrays (``pandas.DataFrame(table)`` takes it)."""
 
 class Stop:
-    """A stop token: set it (from another thread, a callback or a signal handler) and a
-    running ``Foam.relax`` or ``generate(..., packed=True)`` stops at its next iteration."""
+    """A stop token: set it (from another thread, a callback or a signal handler), or give
+    it a wall time, and a running relaxation, packing, sweep or ensemble stops at its next
+    iteration. Ctrl-C during such a call sets the token it was given. It stays set."""
 
-    def __init__(self) -> None: ...
+    def __init__(self, walltime: Optional[float] = None) -> None:
+        """``walltime``: seconds from now after which the token fires by itself."""
     def set(self) -> None:
-        """Ask every relaxation watching this token to stop at its next iteration."""
-    def clear(self) -> None:
-        """Clear the token, so that it can watch another relaxation."""
+        """Ask every call watching this token to stop at its next iteration."""
     def is_set(self) -> bool:
-        """Whether the token is set."""
+        """Whether the token fired (set, or past its wall time)."""
+    @property
+    def cause(self) -> Optional[str]:
+        """Why it fired, as the study files record it (e.g. "stopped by SIGINT"), or None."""
 
 class Result:
     """The outcome of ``Foam.relax``: the solver's report and the observables reached."""
@@ -104,16 +107,17 @@ class Foam:
     def relax(
         self,
         phi: Optional[float] = None,
-        scheme: str = "fire",
-        tolerance: float = 1e-4,
-        max_iterations: int = 200_000,
+        scheme: Optional[str] = None,
+        tolerance: Optional[float] = None,
+        max_iterations: Optional[int] = None,
         threads: Optional[int] = None,
         stop: Optional[Stop] = None,
     ) -> Result:
         """Relax in place to the Morse–Witten equilibrium, as ``mwfoam relax`` does.
 
         ``phi``: first rescale box and centres affinely to this liquid fraction. ``scheme``:
-        "fire", "newton" or "paper". ``tolerance``: largest net force allowed (γ).
+        "fire" (default), "newton" or "paper". ``tolerance``: largest net force allowed (γ,
+        default 1e-4). ``max_iterations``: default 200 000. ``threads``: default all cores.
         Not converging is a result, not an exception. The GIL is released; on Ctrl-C the
         relaxation stops at its next iteration, the foam keeps the iterate reached, and
         ``KeyboardInterrupt`` propagates with the interrupted ``Result`` as ``.result``.
@@ -139,3 +143,47 @@ def generate(
     """Random foam as ``mwfoam generate``: log-normal radii of CV ``polydispersity`` (mean 1),
     liquid fraction ``phi``, box aspect Lx/Ly; deterministic for ``seed``. ``packed=True``: a
     soft-disk packing at φ (jammed start down to φ = 0.13; relax it at the same φ)."""
+
+def sweep(
+    start: Union[_Path, Foam],
+    out: _Path,
+    phi_from: float = 0.18,
+    phi_to: float = 0.12,
+    step: float = 0.001,
+    scheme: Optional[str] = None,
+    tolerance: Optional[float] = None,
+    max_iterations: Optional[int] = None,
+    threads: Optional[int] = None,
+    stop: Optional[Stop] = None,
+    box: Optional[Tuple[float, float]] = None,
+) -> Table:
+    """Sweep φ as ``mwfoam sweep`` does, into the directory ``out`` (sweep.json, sweep.csv,
+    state_<phi>.json; resumed by the same call, also after an ``mwfoam sweep``). Returns the
+    table of every finished step in the columns of sweep.csv. On ``stop`` the finished steps
+    are returned; on Ctrl-C ``KeyboardInterrupt`` carries them as ``.table``."""
+
+def ensemble(
+    out: _Path,
+    members: Optional[int] = None,
+    n: Optional[int] = None,
+    polydispersity: Optional[float] = None,
+    seed: Optional[int] = None,
+    phi_from: Optional[float] = None,
+    phi_to: Optional[float] = None,
+    step: Optional[float] = None,
+    generate_at: Optional[float] = None,
+    compress_step: Optional[float] = None,
+    snapshot: Optional[float] = None,
+    scheme: Optional[str] = None,
+    tolerance: Optional[float] = None,
+    max_iterations: Optional[int] = None,
+    shard: Optional[Tuple[int, int]] = None,
+    threads: Optional[int] = None,
+    stop: Optional[Stop] = None,
+) -> Table:
+    """Run (or resume) an ensemble as ``mwfoam ensemble`` does, into ``out``; None takes the
+    library's default (the paper's: 1000 × 100 bubbles, CV 0.21, seed 1, generated at 0.25,
+    compressed by 0.01 to 0.18, swept to 0.12 by 0.001, snapshot 0.13). ``shard=(i, m)`` runs
+    the members k ≡ i mod m. Returns the rows of every complete member of the shard:
+    ``member``, ``seed``, then the columns of sweep.csv. Failed members raise RuntimeError
+    (with ``.table``); on ``stop`` the complete members are returned."""

@@ -18,16 +18,15 @@ use mwfoam::io::{self, IoError, StateRecord};
 use mwfoam::math::Vec2;
 use mwfoam::solver::{self, Control, Progress, Scheme, SolveReport, SolverParams};
 use mwfoam::space::PeriodicBox;
+use mwfoam::study;
 use numpy::{AllowTypeChange, PyArray1, PyArrayLike1, PyArrayLike2, PyArrayMethods};
 use pyo3::exceptions::{
-    PyFileNotFoundError, PyOSError, PyPermissionError, PyUserWarning, PyValueError,
+    PyFileNotFoundError, PyOSError, PyPermissionError, PyRuntimeError, PyUserWarning, PyValueError,
 };
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// How often a running relaxation or packing takes the GIL to run Python's signal handlers.
 const SIGNAL_CHECK_EVERY: Duration = Duration::from_millis(50);
@@ -60,76 +59,127 @@ fn warn_all(py: Python<'_>, warnings: &[String]) -> PyResult<()> {
     Ok(())
 }
 
-/// A stop token: set it (from another thread, a callback or a signal handler) and a running
-/// `Foam.relax` or `generate(..., packed=True)` stops at its next iteration.
+/// A stop token (the library's `mwfoam::study::Stop`): set it (from another thread, a
+/// callback or a signal handler), or give it a wall-time limit, and a running relaxation,
+/// packing, sweep or ensemble stops at its next iteration. Ctrl-C during such a call sets
+/// the token it was given. A token stays set: make a new one for the next call.
 #[pyclass(module = "mwfoam", frozen)]
 struct Stop {
-    flag: Arc<AtomicBool>,
+    token: study::Stop,
 }
 
 #[pymethods]
 impl Stop {
+    /// Stop(walltime=None): with `walltime` (seconds) the token also fires once that much
+    /// time has passed from its creation (a sweep or an ensemble then stops as on
+    /// `--max-walltime`).
     #[new]
-    fn new() -> Self {
-        Self {
-            flag: Arc::new(AtomicBool::new(false)),
-        }
+    #[pyo3(signature = (walltime=None))]
+    fn new(walltime: Option<f64>) -> PyResult<Self> {
+        let token = match walltime {
+            None => study::Stop::new(),
+            Some(s) => study::Stop::with_walltime(
+                Duration::try_from_secs_f64(s)
+                    .map_err(|e| PyValueError::new_err(format!("walltime {s}: {e}")))?,
+            ),
+        };
+        Ok(Self { token })
     }
 
-    /// Ask every relaxation watching this token to stop at its next iteration.
+    /// Ask every call watching this token to stop at its next iteration (as Ctrl-C does).
     fn set(&self) {
-        self.flag.store(true, Ordering::SeqCst);
+        self.token.interrupt();
     }
 
-    /// Clear the token, so that it can watch another relaxation.
-    fn clear(&self) {
-        self.flag.store(false, Ordering::SeqCst);
-    }
-
-    /// Whether the token is set.
+    /// Whether the token fired (set, or past its wall time).
     fn is_set(&self) -> bool {
-        self.flag.load(Ordering::SeqCst)
+        self.token.cause().is_some()
+    }
+
+    /// Why it fired, as the study files record it (e.g. "stopped by SIGINT"), or None.
+    #[getter]
+    fn cause(&self) -> Option<String> {
+        self.token.cause().map(|c| c.to_string())
     }
 
     fn __repr__(&self) -> String {
-        format!("Stop(is_set={})", if self.is_set() { "True" } else { "False" })
+        match self.cause() {
+            None => "Stop(is_set=False)".to_string(),
+            Some(c) => format!("Stop(is_set=True, cause={c:?})"),
+        }
     }
 }
 
-/// The observer of a detached relaxation: stops on the token, or when a Python signal
-/// handler raised (the exception is kept to be raised once the GIL is back).
-struct Watch {
-    flag: Option<Arc<AtomicBool>>,
-    next_check: Instant,
-    raised: Option<PyErr>,
+/// The token a call watches: the caller's, or a new one.
+fn token(stop: Option<&Stop>) -> study::Stop {
+    stop.map_or_else(study::Stop::new, |s| s.token.clone())
 }
 
-impl Watch {
-    fn new(stop: Option<&Stop>) -> Self {
-        Self {
-            flag: stop.map(|s| s.flag.clone()),
-            next_check: Instant::now() + SIGNAL_CHECK_EVERY,
-            raised: None,
-        }
+/// An observer of one relaxation that stops it once `stop` fired.
+fn stop_when(stop: &study::Stop) -> impl FnMut(&Progress) -> Control + '_ {
+    move |_| match stop.cause() {
+        Some(_) => Control::Stop,
+        None => Control::Continue,
     }
+}
 
-    fn observe(&mut self, _: &Progress) -> Control {
-        if self.raised.is_some() || self.flag.as_ref().is_some_and(|f| f.load(Ordering::SeqCst)) {
-            return Control::Stop;
-        }
-        if Instant::now() >= self.next_check {
-            if let Err(e) = Python::attach(|py| py.check_signals()) {
-                self.raised = Some(e);
-                return Control::Stop;
+/// Run `work` with the GIL released, on a thread of its own, while this (Python's) thread
+/// runs the signal handlers every [`SIGNAL_CHECK_EVERY`]: when one raises (Ctrl-C), `stop`
+/// is fired, so that the work ends at its next iteration, and the exception is returned
+/// beside the work's result, to be raised once the result is in hand.
+fn run_watched<T: Send>(
+    py: Python<'_>,
+    stop: &study::Stop,
+    work: impl FnOnce() -> T + Send,
+) -> (T, Option<PyErr>) {
+    py.detach(|| {
+        std::thread::scope(|scope| {
+            let caller = std::thread::current();
+            let worker = scope.spawn(move || {
+                let out = work();
+                caller.unpark();
+                out
+            });
+            let mut raised = None;
+            while !worker.is_finished() {
+                std::thread::park_timeout(SIGNAL_CHECK_EVERY);
+                if raised.is_none() && !worker.is_finished() {
+                    if let Err(e) = Python::attach(|py| py.check_signals()) {
+                        stop.interrupt();
+                        raised = Some(e);
+                    }
+                }
             }
-            // Checked again after the handlers ran: one of them may have set the token.
-            if self.flag.as_ref().is_some_and(|f| f.load(Ordering::SeqCst)) {
-                return Control::Stop;
-            }
-            self.next_check = Instant::now() + SIGNAL_CHECK_EVERY;
-        }
-        Control::Continue
+            let out = worker
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            (out, raised)
+        })
+    })
+}
+
+/// The solver parameters of a call: the library's defaults but for what the caller gave.
+fn solver_params(
+    scheme: Option<&str>,
+    tolerance: Option<f64>,
+    max_iterations: Option<usize>,
+) -> PyResult<SolverParams> {
+    let mut params = SolverParams::default();
+    if let Some(s) = scheme {
+        params.scheme = s.parse::<Scheme>().map_err(PyValueError::new_err)?;
     }
+    if let Some(t) = tolerance {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "tolerance {t} must be finite and > 0"
+            )));
+        }
+        params.tolerances.net_force = t;
+    }
+    if let Some(k) = max_iterations {
+        params.max_iterations = k;
+    }
+    Ok(params)
 }
 
 /// Run `f` on a pool of `threads` workers, or on rayon's global pool (all cores) if None.
@@ -237,7 +287,11 @@ impl PyFoam {
                 p.ncols()
             )));
         }
-        let centres: Vec<Vec2> = p.rows().into_iter().map(|r| Vec2::new(r[0], r[1])).collect();
+        let centres: Vec<Vec2> = p
+            .rows()
+            .into_iter()
+            .map(|r| Vec2::new(r[0], r[1]))
+            .collect();
         let radii: Vec<f64> = radii.as_array().iter().copied().collect();
         let bx = PeriodicBox::new(r#box.0, r#box.1).map_err(value_error)?;
         let bubbles = Bubbles::new(centres, radii).map_err(value_error)?;
@@ -325,58 +379,49 @@ impl PyFoam {
     /// Relax the foam in place to the Morse–Witten equilibrium, as `mwfoam relax` does.
     ///
     /// phi: if given, the box and centres are first rescaled affinely to this liquid
-    /// fraction (radii fixed); scheme: "fire" (default), "newton" or "paper"; tolerance: the
-    /// largest net force allowed, in γ (the other equilibrium conditions are checked too);
-    /// max_iterations: the iteration cap; threads: worker threads (default all cores;
-    /// results do not depend on it); stop: a `Stop` token that ends the relaxation at its
-    /// next iteration.
+    /// fraction (radii fixed); scheme: "fire" (the default), "newton" or "paper";
+    /// tolerance: the largest net force allowed, in γ (default 1e-4, the paper's; the other
+    /// equilibrium conditions are checked too); max_iterations: the iteration cap (default
+    /// 200 000); threads: worker threads (default all cores; results do not depend on it);
+    /// stop: a `Stop` token that ends the relaxation at its next iteration. None means the
+    /// library's default.
     ///
     /// Not converging is a result (`converged` False, `stop` and `reason` say why), not an
     /// exception. The GIL is released while it runs. On Ctrl-C (or any exception raised by a
     /// signal handler) it stops at the next iteration, the foam keeps the iterate reached
     /// (relaxing it again continues), and the exception propagates with the interrupted
     /// `Result` as its attribute `result`. Bad arguments raise `ValueError`.
-    #[pyo3(signature = (phi=None, scheme="fire", tolerance=1e-4, max_iterations=200_000, threads=None, stop=None))]
+    #[pyo3(signature = (phi=None, scheme=None, tolerance=None, max_iterations=None, threads=None, stop=None))]
     #[allow(clippy::too_many_arguments)]
     fn relax(
         &mut self,
         py: Python<'_>,
         phi: Option<f64>,
-        scheme: &str,
-        tolerance: f64,
-        max_iterations: usize,
+        scheme: Option<&str>,
+        tolerance: Option<f64>,
+        max_iterations: Option<usize>,
         threads: Option<usize>,
         stop: Option<PyRef<'_, Stop>>,
     ) -> PyResult<RelaxResult> {
-        let scheme: Scheme = scheme.parse().map_err(PyValueError::new_err)?;
-        if !(tolerance.is_finite() && tolerance > 0.0) {
-            return Err(PyValueError::new_err(format!(
-                "tolerance {tolerance} must be finite and > 0"
-            )));
-        }
-        let mut params = SolverParams {
-            scheme,
-            max_iterations,
-            ..SolverParams::default()
-        };
-        params.tolerances.net_force = tolerance;
+        let params = solver_params(scheme, tolerance, max_iterations)?;
         if let Some(phi) = phi {
             self.foam.set_liquid_fraction(phi).map_err(|e| {
                 PyValueError::new_err(format!("cannot set the liquid fraction to {phi}: {e}"))
             })?;
         }
-        let mut watch = Watch::new(stop.as_deref());
+        let stop = token(stop.as_deref());
         let foam = &mut self.foam;
-        let report = py.detach(|| {
+        let (report, raised) = run_watched(py, &stop, || {
             on_threads(threads, || {
-                solver::relax_observed(foam, &params, &mut |p| watch.observe(p))
+                solver::relax_observed(foam, &params, &mut stop_when(&stop))
             })
-        })?;
+        });
+        let report = report?;
         // Centres in the box, as a state file holds them (contact shifts follow).
         self.foam.wrap_positions();
         self.solved = Some(Solved { report, params });
         let result = RelaxResult::new(py, self)?;
-        match watch.raised {
+        match raised {
             None => Ok(result),
             Some(e) => {
                 e.value(py).setattr("result", Py::new(py, result)?)?;
@@ -396,8 +441,11 @@ impl PyFoam {
         py.detach(|| match ext.as_deref() {
             Some("json") => io::write_state(&path, &self.record()).map_err(io_error),
             Some("xyz") | Some("extxyz") => {
-                let extra: Vec<(&str, String)> =
-                    self.seed.map(|s| ("seed", s.to_string())).into_iter().collect();
+                let extra: Vec<(&str, String)> = self
+                    .seed
+                    .map(|s| ("seed", s.to_string()))
+                    .into_iter()
+                    .collect();
                 io::write_xyz(&path, &self.foam, &extra).map_err(io_error)
             }
             _ => Err(PyValueError::new_err(format!(
@@ -507,6 +555,28 @@ fn xyz_seed(path: &Path) -> Option<u64> {
     })
 }
 
+/// Read `path` as `mwfoam relax` reads its input, with the seed the file records.
+fn read_input(
+    path: &Path,
+    box_sides: Option<(f64, f64)>,
+) -> Result<(io::Loaded, Option<u64>), IoError> {
+    let is = |exts: &[&str]| {
+        path.extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| exts.iter().any(|x| e.eq_ignore_ascii_case(x)))
+    };
+    if is(&["json"]) && box_sides.is_none() {
+        io::read_state_record(path).map(|(loaded, rec)| (loaded, rec.seed))
+    } else {
+        let seed = if is(&["xyz", "extxyz"]) {
+            xyz_seed(path)
+        } else {
+            None
+        };
+        io::read_input(path, box_sides).map(|loaded| (loaded, seed))
+    }
+}
+
 /// Read a foam as `mwfoam relax` reads its input: `.json` an mwfoam state (contacts, forces
 /// and deformations kept, so relaxing it continues from it), `.xyz`/`.extxyz` extended XYZ,
 /// anything else plain `x y r` text, which needs `box=(Lx, Ly)`. The readers' warnings
@@ -515,24 +585,7 @@ fn xyz_seed(path: &Path) -> Option<u64> {
 #[pyfunction]
 #[pyo3(signature = (path, r#box=None))]
 fn read(py: Python<'_>, path: PathBuf, r#box: Option<(f64, f64)>) -> PyResult<PyFoam> {
-    let is = |exts: &[&str]| {
-        path.extension()
-            .and_then(|e| e.to_str())
-            .is_some_and(|e| exts.iter().any(|x| e.eq_ignore_ascii_case(x)))
-    };
-    let (loaded, seed) = py.detach(|| {
-        if is(&["json"]) && r#box.is_none() {
-            io::read_state_record(&path).map(|(loaded, rec)| (loaded, rec.seed))
-        } else {
-            let seed = if is(&["xyz", "extxyz"]) {
-                xyz_seed(&path)
-            } else {
-                None
-            };
-            io::read_input(&path, r#box).map(|loaded| (loaded, seed))
-        }
-    })
-    .map_err(io_error)?;
+    let (loaded, seed) = py.detach(|| read_input(&path, r#box)).map_err(io_error)?;
     warn_all(py, &loaded.warnings)?;
     Ok(PyFoam::new_unsolved(loaded.foam, seed))
 }
@@ -563,18 +616,16 @@ fn generate(
             "n = {n}: a foam needs at least 2 bubbles"
         )));
     }
-    let mut watch = Watch::new(stop.as_deref());
-    let made = py.detach(|| {
+    let stop = token(stop.as_deref());
+    let (made, raised) = run_watched(py, &stop, || {
         if packed {
-            soft_disk_packing_observed(n, polydispersity, phi, aspect, seed, &mut |p| {
-                watch.observe(p)
-            })
-            .map(|p| p.foam)
+            soft_disk_packing_observed(n, polydispersity, phi, aspect, seed, &mut stop_when(&stop))
+                .map(|p| p.foam)
         } else {
             random_unjammed_in(n, polydispersity, phi, aspect, seed)
         }
     });
-    if let Some(e) = watch.raised {
+    if let Some(e) = raised {
         return Err(e);
     }
     match made {
@@ -589,6 +640,267 @@ fn generate(
     }
 }
 
+fn study_error(e: study::StudyError) -> PyErr {
+    match e {
+        study::StudyError::Io(e) => io_error(e),
+        e => PyValueError::new_err(e.to_string()),
+    }
+}
+
+/// An array of Python strings (numpy `str_`).
+fn str_array<'py>(py: Python<'py>, v: impl Iterator<Item = String>) -> PyResult<Bound<'py, PyAny>> {
+    let list = PyList::new(py, v)?;
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("dtype", "str")?;
+    py.import("numpy")?
+        .call_method("asarray", (list,), Some(&kwargs))
+}
+
+/// Sweep rows as a table in the columns of `sweep.csv` (`wall_s` NaN where unknown), after
+/// the columns `lead`.
+fn rows_table<'py>(
+    py: Python<'py>,
+    lead: Vec<(&str, Bound<'py, PyAny>)>,
+    rows: &[study::SweepRow],
+) -> PyResult<Bound<'py, PyDict>> {
+    let t = PyDict::new(py);
+    for (name, column) in lead {
+        t.set_item(name, column)?;
+    }
+    let real =
+        |f: fn(&study::SweepRow) -> f64| PyArray1::from_vec(py, rows.iter().map(f).collect());
+    let count = |f: fn(&study::SweepRow) -> usize| int_array(py, rows.iter().map(f));
+    for name in study::SWEEP_COLUMNS {
+        let column = match name {
+            "phi" => real(|r| r.phi).into_any(),
+            "converged" => {
+                PyArray1::from_vec(py, rows.iter().map(|r| r.converged).collect()).into_any()
+            }
+            "iterations" => count(|r| r.iterations),
+            "max_net_force" => real(|r| r.max_net_force).into_any(),
+            "energy_per_bubble" => real(|r| r.energy_per_bubble).into_any(),
+            "z" => real(|r| r.z).into_any(),
+            "z_nonrattler" => real(|r| r.z_nonrattler).into_any(),
+            "contacts" => count(|r| r.contacts),
+            "added" => count(|r| r.added),
+            "removed" => count(|r| r.removed),
+            "wall_s" => real(|r| r.wall_s.unwrap_or(f64::NAN)).into_any(),
+            "z_isostatic" => real(|r| r.z_isostatic).into_any(),
+            "n_rattlers" => count(|r| r.n_rattlers),
+            "stop" => str_array(py, rows.iter().map(|r| r.stop.clone()))?,
+            "reason" => str_array(py, rows.iter().map(|r| r.reason.clone()))?,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "sweep column {other:?} is not known to this mwfoam package"
+                )))
+            }
+        };
+        t.set_item(name, column)?;
+    }
+    Ok(t)
+}
+
+/// Attach `table` to the exception `e` (as its attribute `table`) and return it.
+fn with_table(py: Python<'_>, e: PyErr, table: &Bound<'_, PyDict>) -> PyResult<PyErr> {
+    e.value(py).setattr("table", table)?;
+    Ok(e)
+}
+
+/// Sweep the liquid fraction as `mwfoam sweep` does, into the directory `out`: from
+/// `phi_from` to `phi_to` (either direction) by `step`, each step rescaling the previous
+/// equilibrium affinely and relaxing it again. `start` is a file (read as `read` reads it;
+/// `box` for plain text) or a `Foam`.
+///
+/// Writes `out/sweep.json`, `out/sweep.csv` and `out/state_<phi>.json` per step, as the
+/// command line does (the same files but for the `command`/`reproduce` text), and resumes:
+/// the same call into the same `out` skips the finished steps and goes on from the last
+/// state, also after an interrupted `mwfoam sweep` of the same input and settings; a
+/// directory holding another sweep is refused (`ValueError` naming the first difference).
+///
+/// Returns the table of every finished step (before and now) as a dict of numpy arrays in
+/// the columns of sweep.csv (`pandas.DataFrame(table)` takes it). A step that does not
+/// converge is a row, not an exception. When `stop` fires, the steps finished so far are
+/// returned (the step in progress is abandoned, a rerun redoes it); on Ctrl-C the
+/// `KeyboardInterrupt` propagates with that table as its attribute `table`.
+#[pyfunction]
+#[pyo3(signature = (start, out, phi_from=0.18, phi_to=0.12, step=0.001, scheme=None, tolerance=None, max_iterations=None, threads=None, stop=None, r#box=None))]
+#[allow(clippy::too_many_arguments)]
+fn sweep<'py>(
+    py: Python<'py>,
+    start: &Bound<'py, PyAny>,
+    out: PathBuf,
+    phi_from: f64,
+    phi_to: f64,
+    step: f64,
+    scheme: Option<&str>,
+    tolerance: Option<f64>,
+    max_iterations: Option<usize>,
+    threads: Option<usize>,
+    stop: Option<PyRef<'py, Stop>>,
+    r#box: Option<(f64, f64)>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let params = solver_params(scheme, tolerance, max_iterations)?;
+    let phis = study::phi_grid(phi_from, phi_to, step).map_err(study_error)?;
+    study::sweep::check_state_names(&phis, step).map_err(study_error)?;
+    let (origin, sweep_start) = match start.extract::<PyRef<'py, PyFoam>>() {
+        Ok(f) => (
+            "a mwfoam.Foam".to_string(),
+            study::SweepStart::from_foam(f.foam.clone(), f.seed, "a mwfoam.Foam"),
+        ),
+        Err(_) => {
+            let path: PathBuf = start.extract()?;
+            let (loaded, seed) = py.detach(|| read_input(&path, r#box)).map_err(io_error)?;
+            warn_all(py, &loaded.warnings)?;
+            let bytes = std::fs::read(&path)
+                .map_err(|e| PyOSError::new_err(format!("{}: cannot read: {e}", path.display())))?;
+            (
+                format!("{:?}", path.display().to_string()),
+                study::SweepStart::from_file(loaded.foam, seed, &path, &bytes),
+            )
+        }
+    };
+    let description = format!(
+        "mwfoam.sweep({origin}, {:?}, phi_from={phi_from}, phi_to={phi_to}, step={step}, \
+         scheme={:?}, tolerance={}, max_iterations={}) (Python)",
+        out.display().to_string(),
+        params.scheme.name(),
+        params.tolerances.net_force,
+        params.max_iterations
+    );
+    let spec = study::SweepSpec {
+        phis,
+        params,
+        invocation: study::Invocation::described(description),
+    };
+    let stop = token(stop.as_deref());
+    let (summary, raised) = run_watched(py, &stop, || {
+        on_threads(threads, || {
+            study::run_sweep(&out, sweep_start, &spec, &stop, &mut ())
+        })
+    });
+    let summary = summary?.map_err(study_error)?;
+    let table = rows_table(py, Vec::new(), &summary.rows())?;
+    match raised {
+        Some(e) => Err(with_table(py, e, &table)?),
+        None => Ok(table),
+    }
+}
+
+/// Run an ensemble as `mwfoam ensemble` does, into the directory `out`: `members` random
+/// foams of `n` bubbles (polydispersity CV, member k seeded from the master `seed` by the
+/// library's rule), each generated unjammed at `generate_at`, compressed by `compress_step`
+/// to `phi_from` and swept to `phi_to` by `step`, with a state kept at `snapshot`. Every
+/// argument left None takes the library's default (the paper's ensemble: 1000 × 100
+/// bubbles, CV 0.21, seed 1, 0.25 → 0.18 by 0.01, 0.18 → 0.12 by 0.001, snapshot 0.13;
+/// scheme "fire", tolerance 1e-4, 200 000 iterations).
+///
+/// `shard=(index, count)` runs the members k with k % count == index (merge the shards'
+/// directories with `mwfoam merge`). Members run in parallel on `threads` (default all
+/// cores); results do not depend on it. The files are the command line's; the same call
+/// into the same `out` skips complete members (also those of an `mwfoam ensemble` with the
+/// same settings), a directory with other settings is refused.
+///
+/// Returns the sweep rows of every complete member of the shard as one table (dict of
+/// numpy arrays): `member`, `seed`, then the columns of sweep.csv. When `stop` fires, the
+/// members in progress are abandoned (redone on resume) and the complete ones are
+/// returned; on Ctrl-C the `KeyboardInterrupt` propagates with that table as `table`.
+/// Members that failed raise `RuntimeError` (after the others ran; a rerun retries them),
+/// also with `table`.
+#[pyfunction]
+#[pyo3(signature = (out, members=None, n=None, polydispersity=None, seed=None, phi_from=None, phi_to=None, step=None, generate_at=None, compress_step=None, snapshot=None, scheme=None, tolerance=None, max_iterations=None, shard=None, threads=None, stop=None))]
+#[allow(clippy::too_many_arguments)]
+fn ensemble<'py>(
+    py: Python<'py>,
+    out: PathBuf,
+    members: Option<usize>,
+    n: Option<usize>,
+    polydispersity: Option<f64>,
+    seed: Option<u64>,
+    phi_from: Option<f64>,
+    phi_to: Option<f64>,
+    step: Option<f64>,
+    generate_at: Option<f64>,
+    compress_step: Option<f64>,
+    snapshot: Option<f64>,
+    scheme: Option<&str>,
+    tolerance: Option<f64>,
+    max_iterations: Option<usize>,
+    shard: Option<(usize, usize)>,
+    threads: Option<usize>,
+    stop: Option<PyRef<'py, Stop>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = study::EnsembleRequest::default();
+    let request = study::EnsembleRequest {
+        members: members.unwrap_or(d.members),
+        n: n.unwrap_or(d.n),
+        polydispersity: polydispersity.unwrap_or(d.polydispersity),
+        seed: seed.unwrap_or(d.seed),
+        from: phi_from.unwrap_or(d.from),
+        to: phi_to.unwrap_or(d.to),
+        step: step.unwrap_or(d.step),
+        generate_at: generate_at.unwrap_or(d.generate_at),
+        compress_step: compress_step.unwrap_or(d.compress_step),
+        snapshot: snapshot.unwrap_or(d.snapshot),
+        params: solver_params(scheme, tolerance, max_iterations)?,
+    };
+    let settings = study::EnsembleSettings::new(&request).map_err(study_error)?;
+    let shard = match shard {
+        None => None,
+        Some((index, count)) if count >= 1 && index < count => Some(study::Shard { index, count }),
+        Some((index, count)) => {
+            return Err(PyValueError::new_err(format!(
+                "shard ({index}, {count}): need count ≥ 1 and 0 ≤ index < count"
+            )))
+        }
+    };
+    let description = format!("{} (Python: mwfoam.ensemble)", settings.command());
+    let stop = token(stop.as_deref());
+    let (summary, raised) = run_watched(py, &stop, || {
+        on_threads(threads, || {
+            study::run_ensemble(&settings, shard, &out, &stop, &description, &())
+        })
+    });
+    let summary = summary?.map_err(study_error)?;
+    let value = settings.to_value();
+    let complete: Vec<(usize, Vec<study::SweepRow>)> = (0..settings.members)
+        .filter(|&k| shard.is_none_or(|s| s.contains(k)))
+        .filter_map(|k| {
+            study::ensemble::complete_member_rows(&out, k, &settings, &value).map(|r| (k, r))
+        })
+        .collect();
+    let per_row = |f: &dyn Fn(usize) -> usize| {
+        complete
+            .iter()
+            .flat_map(|(k, rows)| std::iter::repeat_n(f(*k), rows.len()))
+            .collect::<Vec<_>>()
+    };
+    let member = int_array(py, per_row(&|k| k).into_iter());
+    let seeds: Vec<u64> = complete
+        .iter()
+        .flat_map(|(k, rows)| {
+            std::iter::repeat_n(study::member_seed(settings.master_seed, *k), rows.len())
+        })
+        .collect();
+    let rows: Vec<study::SweepRow> = complete.into_iter().flat_map(|(_, r)| r).collect();
+    let lead = vec![
+        ("member", member),
+        ("seed", PyArray1::from_vec(py, seeds).into_any()),
+    ];
+    let table = rows_table(py, lead, &rows)?;
+    if let Some(e) = raised {
+        return Err(with_table(py, e, &table)?);
+    }
+    if let Some((k, e)) = summary.failed.first() {
+        let message = format!(
+            "{} of {} members failed (rerun to retry them); first: member {k}: {e}",
+            summary.failed.len(),
+            summary.in_shard - summary.skipped
+        );
+        return Err(with_table(py, PyRuntimeError::new_err(message), &table)?);
+    }
+    Ok(table)
+}
+
 #[pymodule]
 fn _mwfoam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyFoam>()?;
@@ -596,6 +908,8 @@ fn _mwfoam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Stop>()?;
     m.add_function(wrap_pyfunction!(read, m)?)?;
     m.add_function(wrap_pyfunction!(generate, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(ensemble, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

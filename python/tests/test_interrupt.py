@@ -26,8 +26,7 @@ def test_a_set_stop_returns_an_interrupted_result_and_the_foam_relaxes_on():
     r = foam.relax(stop=stop)
     assert not r.converged and r.stop == "interrupted" and r.reason == "interrupted"
     assert r.iterations == 0
-    stop.clear()
-    again = foam.relax(phi=0.15, stop=stop)
+    again = foam.relax(phi=0.15, stop=mwfoam.Stop())
     assert again.converged, again.reason
 
 
@@ -68,22 +67,33 @@ def kill_later(seconds, sig=signal.SIGINT):
 
 def test_ctrl_c_stops_the_relaxation_and_raises_with_the_result():
     foam = unsettled_foam()
-    rescue = mwfoam.Stop()  # ends the test if the signal were not seen
-    rescue_timer = threading.Timer(60, rescue.set)
-    rescue_timer.start()
+    # Ends the test by itself (without KeyboardInterrupt) if the signal were not seen.
+    stop = mwfoam.Stop(walltime=60)
     timer = kill_later(0.5)
     try:
         with pytest.raises(KeyboardInterrupt) as caught:
-            foam.relax(**LONG, stop=rescue)
+            foam.relax(**LONG, stop=stop)
     finally:
         timer.join()
-        rescue_timer.cancel()
-    assert not rescue.is_set()
+    assert stop.cause == "stopped by SIGINT"  # Ctrl-C fired the token of the call
     r = caught.value.result
     assert r.stop == "interrupted" and not r.converged and r.iterations > 0
     # The foam holds that iterate, a state like any other.
     assert len(foam) == 200 and foam.phi == pytest.approx(0.14, abs=1e-12)
     assert foam.contacts["i"].size == r.n_contacts
+
+
+def test_ctrl_c_stops_a_sweep_with_the_finished_steps(tmp_path):
+    foam = unsettled_foam()
+    timer = kill_later(0.5)
+    try:
+        with pytest.raises(KeyboardInterrupt) as caught:
+            mwfoam.sweep(foam, tmp_path / "d", phi_from=0.14, phi_to=0.12, step=0.01, **LONG)
+    finally:
+        timer.join()
+    assert all(len(v) == 0 for v in caught.value.table.values())
+    settings = (tmp_path / "d" / "sweep.json").read_text()
+    assert '"stopped": "stopped by SIGINT"' in settings
 
 
 def test_a_signal_handler_that_sets_a_stop_returns_the_interrupted_result():
