@@ -1,24 +1,26 @@
 """Type stubs of mwfoam (the compiled core is mwfoam._mwfoam)."""
 
 from os import PathLike
-from typing import Dict, Optional, Tuple, Union
+from typing import Dict, Optional, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
+__all__ = ["Foam", "Result", "Stop", "ensemble", "generate", "read", "sweep", "__version__"]
 
 _Path = Union[str, PathLike[str]]
 _Floats = npt.ArrayLike
-Table = Dict[str, np.ndarray]
+_Table = Dict[str, np.ndarray]
 """A table: a dict of equal-length 1-D numpy arrays (``pandas.DataFrame(table)`` takes it)."""
 
+@final
 class Stop:
     """A stop token: set it (from another thread, a callback or a signal handler), or give
     it a wall time, and a running relaxation, packing, sweep or ensemble stops at its next
     iteration. Ctrl-C during such a call sets the token it was given. It stays set."""
 
-    def __init__(self, walltime: Optional[float] = None) -> None:
+    def __new__(cls, walltime: Optional[float] = None) -> "Stop":
         """``walltime``: seconds from now after which the token fires by itself."""
     def set(self) -> None:
         """Ask every call watching this token to stop at its next iteration."""
@@ -28,6 +30,7 @@ class Stop:
     def cause(self) -> Optional[str]:
         """Why it fired, as the study files record it (e.g. "stopped by SIGINT"), or None."""
 
+@final
 class Result:
     """The outcome of ``Foam.relax``: the solver's report and the observables reached."""
 
@@ -69,9 +72,10 @@ class Result:
     """(N,) contacts of every bubble."""
     rattlers: npt.NDArray[np.bool_]
     """(N,) whether each bubble is a rattler."""
-    contacts: Table
+    contacts: _Table
     """The contact table: i, j (i < j), shift_x, shift_y (image of j), force, x_ij, x_ji."""
 
+@final
 class Foam:
     """A foam: bubbles (centres, radii) in a periodic box, with their contact network.
 
@@ -80,7 +84,7 @@ class Foam:
     side, no coincident centres); centres are wrapped into the box. No contacts until
     ``relax``."""
 
-    def __init__(self, positions: _Floats, radii: _Floats, box: Tuple[float, float]) -> None: ...
+    def __new__(cls, positions: _Floats, radii: _Floats, box: Tuple[float, float]) -> "Foam": ...
     @property
     def positions(self) -> npt.NDArray[np.float64]:
         """Bubble centres, (N, 2) (a copy)."""
@@ -97,13 +101,15 @@ class Foam:
     def seed(self) -> Optional[int]:
         """The seed that generated the configuration, if known."""
     @property
-    def contacts(self) -> Table:
+    def contacts(self) -> _Table:
         """The contact table: i, j (i < j), shift_x, shift_y (image of j), force, x_ij, x_ji."""
     def net_forces(self) -> npt.NDArray[np.float64]:
         """Net force on every bubble, eq. (13), (N, 2)."""
     def __len__(self) -> int: ...
     def copy(self) -> "Foam":
         """An independent copy."""
+    def __copy__(self) -> "Foam": ...
+    def __deepcopy__(self, _memo: object) -> "Foam": ...
     def relax(
         self,
         phi: Optional[float] = None,
@@ -156,7 +162,7 @@ def sweep(
     threads: Optional[int] = None,
     stop: Optional[Stop] = None,
     box: Optional[Tuple[float, float]] = None,
-) -> Table:
+) -> _Table:
     """Sweep φ as ``mwfoam sweep`` does, into the directory ``out`` (sweep.json, sweep.csv,
     state_<phi>.json; resumed by the same call, also after an ``mwfoam sweep``). Returns the
     table of every finished step in the columns of sweep.csv. On ``stop`` the finished steps
@@ -180,7 +186,7 @@ def ensemble(
     shard: Optional[Tuple[int, int]] = None,
     threads: Optional[int] = None,
     stop: Optional[Stop] = None,
-) -> Table:
+) -> _Table:
     """Run (or resume) an ensemble as ``mwfoam ensemble`` does, into ``out``; None takes the
     library's default (the paper's: 1000 × 100 bubbles, CV 0.21, seed 1, generated at 0.25,
     compressed by 0.01 to 0.18, swept to 0.12 by 0.001, snapshot 0.13). ``shard=(i, m)`` runs

@@ -61,15 +61,22 @@ def relaxed_foam():
     return foam, result
 
 
-def test_a_json_state_reads_back_bit_for_bit_with_its_contacts(tmp_path):
-    foam, result = relaxed_foam()
-    path = tmp_path / "state.json"
+def written_and_read_back(foam, path):
+    """`foam` written to `path` and read back, with the same bubbles, box and seed."""
     foam.write(path)
     back = mwfoam.read(path)
-    assert back.seed == 5
+    assert back.seed == foam.seed
     assert back.box == foam.box
     assert np.array_equal(back.positions, foam.positions)
     assert np.array_equal(back.radii, foam.radii)
+    return back
+
+
+def test_a_json_state_reads_back_bit_for_bit_with_its_contacts(tmp_path):
+    foam, result = relaxed_foam()
+    path = tmp_path / "state.json"
+    back = written_and_read_back(foam, path)
+    assert back.seed == 5
     for key, column in foam.contacts.items():
         assert np.array_equal(back.contacts[key], column), key
     assert len(foam.contacts["i"]) == result.n_contacts > 0
@@ -86,13 +93,7 @@ def test_a_json_state_reads_back_bit_for_bit_with_its_contacts(tmp_path):
 
 def test_an_xyz_file_reads_back_the_bubbles_and_the_seed(tmp_path):
     foam = mwfoam.generate(30, 0.15, 0.25, seed=9)
-    path = tmp_path / "start.xyz"
-    foam.write(path)
-    back = mwfoam.read(path)
-    assert back.seed == 9
-    assert back.box == foam.box
-    assert np.array_equal(back.positions, foam.positions)
-    assert np.array_equal(back.radii, foam.radii)
+    assert written_and_read_back(foam, tmp_path / "start.xyz").seed == 9
 
 
 def test_plain_text_needs_the_box(tmp_path):
