@@ -404,21 +404,25 @@ impl PyFoam {
         stop: Option<PyRef<'_, Stop>>,
     ) -> PyResult<RelaxResult> {
         let params = solver_params(scheme, tolerance, max_iterations)?;
-        if let Some(phi) = phi {
-            self.foam.set_liquid_fraction(phi).map_err(|e| {
-                PyValueError::new_err(format!("cannot set the liquid fraction to {phi}: {e}"))
-            })?;
-        }
         let stop = token(stop.as_deref());
         let foam = &mut self.foam;
         let (report, raised) = run_watched(py, &stop, || {
-            on_threads(threads, || {
-                solver::relax_observed(foam, &params, &mut stop_when(&stop))
+            on_threads(threads, || match phi {
+                Some(phi) => study::Step::run(foam, phi, &params, &mut stop_when(&stop))
+                    .map(|step| step.report)
+                    .map_err(study_error),
+                None => Ok(solver::relax_observed(foam, &params, &mut stop_when(&stop))),
             })
         });
-        let report = report?;
-        // Centres in the box, as a state file holds them (contact shifts follow).
-        self.foam.wrap_positions();
+        let report = report??;
+        // The foam becomes the state it writes (centres wrapped into the box, contacts as
+        // stored), as a sweep goes on from each state as written: relaxing it again computes
+        // what `mwfoam relax` of the written file computes.
+        let record = StateRecord::new(&self.foam, Some(&report), &params, self.seed, None);
+        self.foam = record
+            .to_loaded(Path::new("mwfoam.Foam.relax"))
+            .map_err(io_error)?
+            .foam;
         self.solved = Some(Solved { report, params });
         let result = RelaxResult::new(py, self)?;
         match raised {

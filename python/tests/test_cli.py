@@ -34,6 +34,16 @@ def test_a_relaxation_writes_the_state_the_cli_writes(tmp_path, cli, scheme):
     assert result.energy_per_bubble == from_cli["energy_per_bubble"]
     assert result.energies.tolist() == from_cli["bubble_energy"]
 
+    # The relaxed foam is the state it wrote: relaxing it on is `mwfoam relax` of that file.
+    cli("relax", "cli.json", "--phi", 0.14, "--scheme", scheme, "--tolerance", 1e-6,
+        "-o", "cli2.json", cwd=tmp_path)
+    foam.relax(phi=0.14, scheme=scheme, tolerance=1e-6)
+    foam.write(tmp_path / "py2.json")
+    again_cli = json.loads((tmp_path / "cli2.json").read_text())
+    again_py = json.loads((tmp_path / "py2.json").read_text())
+    again_cli.pop("command"), again_py.pop("command")
+    assert again_py == again_cli
+
 
 def test_generate_makes_the_cli_s_configuration(tmp_path, cli):
     cli("generate", "--n", 50, "--polydispersity", 0.25, "--phi", 0.22, "--seed", 11,
