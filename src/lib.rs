@@ -28,14 +28,18 @@
 //! println!("ε = {:e}, Z = {z}, {} contacts", energy_per_bubble(&foam), foam.contacts().len());
 //! let path = std::env::temp_dir().join("mwfoam-quickstart.xyz");
 //! mwfoam::write_xyz(&path, &foam, &[])?;
+//! # std::fs::remove_file(&path)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
 //! Past one relaxation, [`study`] runs sweeps of φ ([`run_sweep`]) and ensembles
-//! ([`run_ensemble`]) into directories, resumably, and analyses them; [`reference`] holds
+//! ([`run_ensemble`]) into directories, resumably, and analyses them; [`reference`](mod@reference) holds
 //! the paper's numbers and the analytic hexagonal foam to compare with.
 
 #![warn(missing_docs)]
+
+// io, render and solver are not yet documented item by item: their `allow(missing_docs)`
+// removed, `cargo build` lists what is missing.
 
 pub mod analysis;
 pub mod bubbles;
@@ -44,12 +48,15 @@ pub mod equilibrium;
 pub mod foam;
 pub mod generate;
 pub mod grid;
+#[allow(missing_docs)]
 pub mod io;
 pub mod jamming;
 pub mod math;
 pub mod morse_witten;
 pub mod reference;
+#[allow(missing_docs)]
 pub mod render;
+#[allow(missing_docs)]
 pub mod solver;
 pub mod space;
 pub mod study;
