@@ -77,7 +77,7 @@ fn relaxed_state_round_trips_with_its_columns_and_header() {
     let (foam, report) = relaxed_foam(&SolverParams::default());
     assert!(report.converged, "{}", report.stop);
     assert!(
-        foam.contacts.len() > foam.len(),
+        foam.contacts().len() > foam.len(),
         "a jammed state has contacts"
     );
     let path = s.path("relaxed.xyz");
@@ -122,7 +122,7 @@ fn relaxed_state_round_trips_with_its_columns_and_header() {
     let coord = analysis::coordination(&w);
     assert_eq!(num("z"), coord.z);
     assert_eq!(num("z_nonrattler"), coord.z_nonrattler);
-    assert_eq!(num("n_contacts"), w.contacts.len() as f64);
+    assert_eq!(num("n_contacts"), w.contacts().len() as f64);
     assert!(header_value(comment, "units").unwrap().contains("R0"));
     assert_eq!(header_value(comment, "seed").unwrap(), "4");
     assert!(

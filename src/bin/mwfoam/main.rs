@@ -1,7 +1,7 @@
 //! `mwfoam`: the command-line tool over the Morse–Witten engine.
 //!
-//! The command-line contract of issue 3: `generate`, `relax`, `sweep`, `ensemble`, `merge`,
-//! `analyse`, `render`, `hexagonal`, `two-bubble` and `demo`.
+//! The commands: `generate`, `relax`, `sweep`, `ensemble`, `merge`, `analyse`, `render`,
+//! `hexagonal`, `two-bubble`, `demo` and `bench`, each a short composition of library calls.
 //! Logs and progress go to stderr, data to files (written atomically through `mwfoam::io`).
 //! Errors end the process with a non-zero exit code and one line on stderr naming the
 //! problem: 1 for bad input or a failed run, 2 for a bad command line. A `sweep`, `ensemble` or `demo` stopped cleanly (everything finished
