@@ -339,7 +339,12 @@ fn a_compression_beyond_the_validity_limit_is_continued_in_steps_and_a_sweep_rep
     assert!(!log.contains("Compress in steps instead"), "{log}");
     let state = json(&out);
     assert_eq!(state["converged"], Value::Bool(true));
-    assert_eq!(state["phi"], 0.14);
+    // φ of the file is computed from the rescaled box: 0.14 to rounding.
+    assert!(
+        (state["phi"].as_f64().unwrap() - 0.14).abs() < 1e-12,
+        "{}",
+        state["phi"]
+    );
     // The same step in a sweep (whose grid is the user's) says so in its progress line.
     let sweep = dir.path("sweep");
     let log = ok(&[

@@ -691,7 +691,11 @@ fn family9_relax_of_plain_text_far_below_its_phi_continues_instead_of_advising()
     assert!(!err.contains("Compress in steps instead"), "{err}");
     let state: serde_json::Value = serde_json::from_str(&read(&out)).unwrap();
     assert_eq!(state["converged"], true, "{err}");
-    assert_eq!(state["phi"], 0.1, "{err}");
+    // φ of the file is computed from the rescaled box: 0.1 to rounding.
+    assert!(
+        (state["phi"].as_f64().unwrap() - 0.1).abs() < 1e-12,
+        "{err}"
+    );
 }
 
 #[test]
