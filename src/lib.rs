@@ -38,7 +38,7 @@
 
 #![warn(missing_docs)]
 
-// io, render and solver are not yet documented item by item: their `allow(missing_docs)`
+// io and render are not yet documented item by item: their `allow(missing_docs)`
 // removed, `cargo build` lists what is missing.
 
 pub mod analysis;
@@ -56,7 +56,6 @@ pub mod morse_witten;
 pub mod reference;
 #[allow(missing_docs)]
 pub mod render;
-#[allow(missing_docs)]
 pub mod solver;
 pub mod space;
 pub mod study;

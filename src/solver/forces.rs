@@ -47,17 +47,28 @@ const G_AT_ZERO: Real = -1.5;
 pub enum ForceSolveFailure {
     /// No solution of eq. (10): the Hessian lost positive definiteness (a required deformation
     /// lies beyond the turning point of x(f)). `contact` is the candidate most involved.
-    ValidityExceeded { contact: usize },
+    ValidityExceeded {
+        /// Index of the candidate in the store that was solved.
+        contact: usize,
+    },
     /// A non-finite force or residual appeared at this candidate.
-    NonFinite { contact: usize },
+    NonFinite {
+        /// Index of the candidate in the store that was solved.
+        contact: usize,
+    },
     /// The Newton iteration cap was reached; `residual` is the last KKT residual.
-    NotConverged { residual: Real },
+    NotConverged {
+        /// The KKT residual of the last iterate (length units).
+        residual: Real,
+    },
 }
 
 /// Work done by one force solve.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ForceSolveStats {
+    /// Newton iterations of the projected Newton method.
     pub newton_iterations: usize,
+    /// Conjugate-gradient iterations over all Newton iterations.
     pub cg_iterations: usize,
     /// Largest violation of the complementarity conditions at the end (length units).
     pub residual: Real,
@@ -69,11 +80,14 @@ pub struct ForceSolveStats {
 pub struct ForceSolveWork {
     /// Successful force solves.
     pub solves: usize,
+    /// Newton iterations, summed.
     pub newton_iterations: usize,
+    /// Conjugate-gradient iterations, summed.
     pub cg_iterations: usize,
 }
 
 impl ForceSolveWork {
+    /// Add the work of one successful solve.
     pub fn add(&mut self, stats: &ForceSolveStats) {
         self.solves += 1;
         self.newton_iterations += stats.newton_iterations;
@@ -114,7 +128,9 @@ struct CgEntry {
 pub struct ForceSolveSettings {
     /// Stop when the KKT residual (length units) is below this.
     pub tolerance: Real,
+    /// Largest number of projected Newton iterations.
     pub max_newton: usize,
+    /// Largest number of conjugate-gradient iterations per Newton iteration.
     pub max_cg: usize,
 }
 
@@ -129,6 +145,7 @@ impl Default for ForceSolveSettings {
 }
 
 impl ForceSolver {
+    /// A solver with empty work buffers (they grow to the first store solved).
     pub fn new() -> Self {
         Self::default()
     }

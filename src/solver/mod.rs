@@ -46,8 +46,10 @@ pub enum Scheme {
 }
 
 impl Scheme {
+    /// Every scheme, in the order `--help` lists them.
     pub const ALL: [Scheme; 3] = [Scheme::Paper, Scheme::Fire, Scheme::Newton];
 
+    /// The name `--scheme` takes and state files record.
     pub fn name(self) -> &'static str {
         match self {
             Scheme::Paper => "paper",
@@ -141,6 +143,7 @@ impl Default for FireParams {
 /// Everything a solve needs, with documented defaults.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverParams {
+    /// Which iteration relaxes the foam (default [`Scheme::Fire`]).
     pub scheme: Scheme,
     /// Equilibrium tolerances; `tolerances.net_force` (default 1e-4 γ) is the paper's
     /// convergence criterion, the others are checked too.
@@ -149,7 +152,9 @@ pub struct SolverParams {
     pub max_iterations: usize,
     /// Neighbour-list skin in R0. Default 0.3.
     pub skin: Real,
+    /// The paper scheme's damping and step (used only by [`Scheme::Paper`]).
     pub paper: PaperParams,
+    /// FIRE's parameters (used by [`Scheme::Fire`] and [`Scheme::Newton`]).
     pub fire: FireParams,
 }
 
@@ -176,17 +181,29 @@ pub enum StopReason {
     /// No force solves eq. (10) for the required deformation (beyond the maximum of x(f)):
     /// the Morse–Witten validity limit. Names the contact and its more deformed bubble.
     ValidityExceeded {
+        /// The more deformed bubble of the contact.
         bubble: usize,
+        /// The other bubble of the contact.
         partner: usize,
+        /// The force of the contact when the solve failed (γ).
         force: Real,
     },
     /// A non-finite value appeared (named).
-    NonFinite { what: String },
+    NonFinite {
+        /// What became non-finite, as a phrase.
+        what: String,
+    },
     /// The residual grew for a sustained run of iterations.
-    Diverged { residual: Real },
+    Diverged {
+        /// The residual when the run was stopped.
+        residual: Real,
+    },
     /// The scheme's own stopping test passed but another equilibrium condition fails
     /// (for the paper's scheme: eq. 10 or 11 residuals, overlaps).
-    ConditionsFailed { which: String },
+    ConditionsFailed {
+        /// The condition that fails, as a sentence.
+        which: String,
+    },
     /// The observer of [`relax_observed`] asked to stop; the foam holds the last iterate,
     /// from which a new relaxation continues.
     Interrupted,
@@ -237,8 +254,11 @@ impl fmt::Display for StopReason {
 /// The outcome of a solve.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolveReport {
+    /// The scheme that ran.
     pub scheme: Scheme,
+    /// All equilibrium conditions hold within the tolerances ([`StopReason::Converged`]).
     pub converged: bool,
+    /// Why the solve stopped.
     pub stop: StopReason,
     /// Iterations (FIRE steps or paper iterations).
     pub iterations: usize,
@@ -281,7 +301,9 @@ pub struct Progress {
 /// The observer's answer: go on, or stop with [`StopReason::Interrupted`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Control {
+    /// Go on iterating.
     Continue,
+    /// Stop now: the relaxation returns [`StopReason::Interrupted`].
     Stop,
 }
 
