@@ -38,7 +38,7 @@
 
 #![warn(missing_docs)]
 
-// io and render are not yet documented item by item: their `allow(missing_docs)`
+// io is not yet documented item by item: their `allow(missing_docs)`
 // removed, `cargo build` lists what is missing.
 
 pub mod analysis;
@@ -54,7 +54,6 @@ pub mod jamming;
 pub mod math;
 pub mod morse_witten;
 pub mod reference;
-#[allow(missing_docs)]
 pub mod render;
 pub mod solver;
 pub mod space;

@@ -658,11 +658,14 @@ pub enum Style {
 pub struct Series {
     /// Legend text (e.g. "mwfoam", "fit: slope 2.21 ± 0.03").
     pub label: String,
+    /// The (x, y) points, in the order they are drawn.
     pub points: Vec<(Real, Real)>,
+    /// How the points are drawn.
     pub style: Style,
 }
 
 impl Series {
+    /// A series from its legend text, points and style.
     pub fn new(label: impl Into<String>, points: Vec<(Real, Real)>, style: Style) -> Self {
         Self {
             label: label.into(),
@@ -675,11 +678,17 @@ impl Series {
 /// A 2D plot: title, axis labels, linear or logarithmic axes, series.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Plot {
+    /// The title above the plot.
     pub title: String,
+    /// The label of the x axis (with its unit).
     pub x_label: String,
+    /// The label of the y axis (with its unit).
     pub y_label: String,
+    /// A logarithmic x axis (non-positive x are left out).
     pub log_x: bool,
+    /// A logarithmic y axis (non-positive y are left out).
     pub log_y: bool,
+    /// The data series, drawn in order, each with its legend entry.
     pub series: Vec<Series>,
 }
 
