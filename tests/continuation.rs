@@ -90,3 +90,38 @@ fn a_phi_the_box_cannot_take_is_an_error_and_leaves_the_foam() {
     );
     assert_eq!(foam, before);
 }
+
+/// Past the hexagonal foam's validity limit (Δφ ≈ 0.02937) no path helps: the walk from
+/// Δφ = 0.025 to 0.03 starts halfway (a first step to the target would repeat the direct
+/// attempt), halves its steps down to PHI_STEP_MIN and reports the limit where it stops.
+#[test]
+fn past_the_hexagonal_limit_the_walk_reports_the_limit() {
+    use mwfoam::generate::hexagonal;
+    use mwfoam::reference::hexagonal_wet_limit;
+    let phi_c = hexagonal_wet_limit();
+    let params = SolverParams::default();
+    let mut foam = hexagonal(6, 6, phi_c - 0.025).unwrap();
+    assert!(relax(&mut foam, &params).converged);
+    let (phi0, target) = (foam.liquid_fraction(), phi_c - 0.03);
+    let out = relax_at(&mut foam, target, &params, &mut |_| Control::Continue).unwrap();
+    assert!(
+        matches!(out.report.stop, StopReason::ValidityExceeded { .. }),
+        "{}",
+        out.report.stop
+    );
+    let halfway = ((phi0 - 0.0025) * 1e12).round() / 1e12;
+    assert_eq!(out.path[0], halfway, "{:?}", out.path);
+    assert!(
+        out.path.iter().all(|&p| p < phi0 && p >= target),
+        "{:?}",
+        out.path
+    );
+    // It stopped between the last equilibrium and the target, within the smallest step of
+    // the limit Δφ ≈ 0.02937, and the foam is the state the report describes.
+    assert!(
+        out.phi > target && phi_c - out.phi > 0.029,
+        "stopped at Δφ = {}",
+        phi_c - out.phi
+    );
+    assert!((foam.liquid_fraction() - out.phi).abs() < 1e-12);
+}

@@ -9,7 +9,8 @@
 //! φ: the same foam compressed gradually, as a sweep does, may have an equilibrium there. So
 //! in that case the relaxation starts again from the given foam and walks to the target
 //! through intermediate liquid fractions, each relaxed to the same tolerances, exactly as
-//! `mwfoam sweep --from φ0 --to φ --step 0.01` would: steps of [`PHI_STEP`], halved (down to
+//! `mwfoam sweep --from φ0 --to φ --step 0.01` would: steps of [`PHI_STEP`] (of half the
+//! distance when that is shorter, so as not to repeat the direct step), halved (down to
 //! [`PHI_STEP_MIN`]) from the last equilibrium whenever a step exceeds the validity limit.
 //! Only when even the smallest step fails is the limit reported, with the contact named:
 //! the foam then has no Morse–Witten equilibrium on this path.
@@ -66,7 +67,8 @@ pub fn relax_at(
     };
     let report = relax_observed(foam, params, &mut |p| counted(p, 0));
     done += report.iterations;
-    if !matches!(report.stop, StopReason::ValidityExceeded { .. }) || (phi0 - phi).abs() <= PHI_STEP
+    if !matches!(report.stop, StopReason::ValidityExceeded { .. })
+        || (phi0 - phi).abs() <= PHI_STEP_MIN
     {
         return Ok(PhiRelaxation {
             report,
@@ -78,7 +80,8 @@ pub fn relax_at(
     // The walk: `good` is the last equilibrium (the start, before the first step).
     let mut good = start;
     let mut good_phi = phi0;
-    let mut step = PHI_STEP;
+    // A first step to the target itself would repeat the direct attempt that just failed.
+    let mut step = PHI_STEP.min(0.5 * (phi - phi0).abs());
     let mut path = Vec::new();
     loop {
         let towards = (phi - good_phi).signum();

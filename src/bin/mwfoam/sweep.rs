@@ -116,6 +116,7 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
         let rec = StateRecord::new(&foam, Some(r), &params, seed, Some(command_line()));
         io::write_state(&a.output, &rec)?;
     }
+    // The φ passed through on the way (a walk of one relaxation stopped at its first step).
     let via = if walk.path.len() > 1 {
         let steps: Vec<String> = walk.path[..walk.path.len() - 1]
             .iter()
@@ -125,8 +126,6 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
             " (one affine step exceeded the validity limit; continued through φ = {})",
             steps.join(", ")
         )
-    } else if walk.path.len() == 1 {
-        " (one affine step exceeded the validity limit; continued from the input)".to_string()
     } else {
         String::new()
     };
