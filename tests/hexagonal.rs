@@ -115,3 +115,62 @@ impl Describe for mwfoam::solver::SolveReport {
         self.stop.to_string()
     }
 }
+
+/// The study of `mwfoam hexagonal` from the library: to Δφ = 0.03 by 0.001, the 29 steps
+/// within the validity limit are the analytic solution, and the step past it says so with
+/// blank force and ε (it has no equilibrium), never the previous step's numbers.
+#[test]
+fn the_hexagonal_study_reports_a_step_past_the_limit_as_blank() {
+    use mwfoam::study::hexagonal::{hexagonal_steps, HEXAGONAL_COLUMNS};
+    use mwfoam::study::{HexagonalObserver, HexagonalRow, HexagonalSpec, Stop, StudyError};
+    struct Count(usize);
+    impl HexagonalObserver for Count {
+        fn step(&mut self, _: &HexagonalRow) {
+            self.0 += 1;
+        }
+    }
+    let spec = HexagonalSpec::default();
+    let mut seen = Count(0);
+    let rows = hexagonal_steps(&spec, &Stop::new(), &mut seen).unwrap();
+    assert_eq!((rows.len(), seen.0), (30, 30));
+    let col = |name: &str| HEXAGONAL_COLUMNS.iter().position(|c| *c == name).unwrap();
+    for r in &rows[..29] {
+        assert!(r.converged, "Δφ = {}: {}", r.dphi, r.stop);
+        let (f, fa) = (r.force.unwrap(), r.force_analytic.unwrap());
+        assert!(((f - fa) / fa).abs() < 1e-4, "Δφ = {}: {f} vs {fa}", r.dphi);
+        assert!(r.rel_dev_morse_witten().unwrap().abs() < 1e-4);
+    }
+    let last = &rows[29];
+    assert_eq!(last.dphi, 0.03);
+    assert!(matches!(last.stop, StopReason::ValidityExceeded { .. }));
+    assert_eq!(
+        (last.force, last.force_spread, last.energy_per_bubble),
+        (None, None, None)
+    );
+    assert_eq!(last.force_analytic, None, "no analytic root past the limit");
+    let fields = last.fields();
+    for name in [
+        "force",
+        "force_spread",
+        "energy_per_bubble",
+        "rel_dev_princen",
+    ] {
+        assert_eq!(fields[col(name)], "", "{name}");
+    }
+    assert_eq!(fields[col("stop")], "validity_exceeded");
+    assert!(fields.iter().all(|f| f != "NaN"), "{fields:?}");
+    let princen_029: f64 = rows[28].fields()[col("energy_princen")].parse().unwrap();
+    assert!((princen_029 - princen(phi_c() - 0.029)).abs() < 1e-15);
+
+    let stopped = Stop::new();
+    stopped.interrupt();
+    assert!(matches!(
+        hexagonal_steps(&spec, &stopped, &mut ()),
+        Err(StudyError::Stopped(_))
+    ));
+    let past = HexagonalSpec {
+        to: 0.1,
+        ..HexagonalSpec::default()
+    };
+    assert!(matches!(past.check(), Err(StudyError::Invalid(m)) if m.contains("wet limit")));
+}

@@ -13,7 +13,8 @@
 //! Modules, each depending only on those before it: [`stop`], [`files`], [`rows`]
 //! (one relaxation and its typed table row), [`sweep`], [`ensemble`] (settings, seeds,
 //! the directory layout, the parallel run), [`collect`] (ensembles read back, merge),
-//! [`report`] (the analysis).
+//! [`report`] (the analysis), [`hexagonal`] (the hexagonal foam of Figure 6a against its
+//! references).
 //!
 //! ```no_run
 //! use mwfoam::study::{self, EnsembleRequest, EnsembleSettings, Stop};
@@ -31,6 +32,7 @@
 pub mod collect;
 pub mod ensemble;
 pub mod files;
+pub mod hexagonal;
 pub mod report;
 pub mod rows;
 pub mod stop;
@@ -40,6 +42,9 @@ pub use collect::{load, merge, EnsembleData, MemberData};
 pub use ensemble::{
     member_seed, run_ensemble, EnsembleObserver, EnsembleRequest, EnsembleSettings,
     EnsembleSummary, MemberOutcome, Shard,
+};
+pub use hexagonal::{
+    run_hexagonal, HexagonalObserver, HexagonalOutcome, HexagonalRow, HexagonalSpec,
 };
 pub use report::{write_analysis, AnalysisOutcome, AnalysisSettings};
 pub use rows::{Step, SweepRow, SWEEP_COLUMNS};

@@ -2,281 +2,83 @@
 
 use crate::cli::{HexagonalArgs, RenderArgs, TwoBubbleArgs};
 use crate::sweep::{read_input, solver_params, Input};
-use crate::util::{ensure_dir, thread_pool, CliError};
-use mwfoam::analysis::energy_per_bubble;
-use mwfoam::generate::hexagonal;
+use crate::util::{ensure_dir, thread_pool, CliError, Stop, Watch};
 use mwfoam::io::{self, fmt_real, CsvTable};
-use mwfoam::jamming::log_spaced;
 use mwfoam::morse_witten::two_bubble_separation_change;
-use mwfoam::reference::{eq20, hexagonal_energy, hexagonal_force, hexagonal_wet_limit, princen};
+use mwfoam::reference::hexagonal_wet_limit;
 use mwfoam::render::{self, FoamPictureOptions, Plot, Series, Style};
-use mwfoam::solver::relax;
+use mwfoam::solver::{Progress, SolverParams};
 use mwfoam::study::report::write_plot;
+use mwfoam::study::{self, HexagonalObserver, HexagonalRow, HexagonalSpec};
 use mwfoam::two_bubble::{two_bubble_table, MAX_FORCE};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
-struct HexRow {
-    dphi: f64,
-    phi: f64,
-    converged: bool,
-    stop: String,
-    f_mean: f64,
-    f_spread: f64,
-    eps: f64,
-    contacts: usize,
-    iterations: usize,
+/// The messages of `mwfoam hexagonal`: a progress line of a long step every 15 s.
+struct HexagonalMessages<'a> {
+    params: &'a SolverParams,
+    /// The step in progress and its watch.
+    watch: Option<(f64, Watch<'static>)>,
+}
+
+impl HexagonalObserver for HexagonalMessages<'_> {
+    fn iteration(&mut self, dphi: f64, p: &Progress) {
+        if self.watch.as_ref().is_none_or(|(at, _)| *at != dphi) {
+            let label = Some(format!("hexagonal: Δφ = {dphi:.4}"));
+            self.watch = Some((dphi, Watch::new(label, None, self.params)));
+        }
+        let (_, watch) = self.watch.as_mut().expect("just set");
+        watch.observe(p);
+    }
+
+    fn step(&mut self, _row: &HexagonalRow) {
+        self.watch = None;
+    }
 }
 
 pub fn run_hexagonal(a: &HexagonalArgs) -> Result<(), CliError> {
+    let stop = Stop::install(None)?;
     let pool = thread_pool(a.solve.threads)?;
-    let params = solver_params(&a.solve);
-    let phi_c = hexagonal_wet_limit();
-    if a.to >= phi_c {
-        return Err(CliError::Input(format!(
-            "--to {}: Δφ must stay below the wet limit φc = {phi_c:.6} (φ = φc − Δφ > 0)",
-            a.to
-        )));
-    }
-    let count = (a.to / a.step + 1e-9).floor() as usize;
-    if count == 0 || count > 100_000 {
-        return Err(CliError::Input(format!(
-            "--to {} --step {}: makes {count} steps (need 1 to 100000)",
-            a.to, a.step
-        )));
-    }
-    let mut foam = hexagonal(a.cols, a.rows, phi_c)
-        .map_err(|e| CliError::Input(format!("--cols {} --rows {}: {e}", a.cols, a.rows)))?;
+    let spec = HexagonalSpec {
+        cols: a.cols,
+        rows: a.rows,
+        step: a.step,
+        to: a.to,
+        params: solver_params(&a.solve),
+    };
+    spec.check()?;
     ensure_dir(&a.output)?;
     log!(
-        "hexagonal: {} × {} lattice stepped down from the wet limit φc = {phi_c:.6} to Δφ = {} \
+        "hexagonal: {} × {} lattice stepped down from the wet limit φc = {:.6} to Δφ = {} \
          by {}, scheme {}, tolerance {:e}",
         a.cols,
         a.rows,
+        hexagonal_wet_limit(),
         a.to,
         a.step,
-        params.scheme,
-        params.tolerances.net_force
+        spec.params.scheme,
+        spec.params.tolerances.net_force
     );
     let t = Instant::now();
-    let mut rows = Vec::new();
-    for s in 1..=count {
-        let dphi = ((s as f64 * a.step) * 1e12).round() / 1e12;
-        let phi = phi_c - dphi;
-        foam.set_liquid_fraction(phi)
-            .map_err(|e| CliError::Input(format!("Δφ = {dphi}: {e}")))?;
-        let r = pool.install(|| relax(&mut foam, &params));
-        let f = &foam.contacts().force;
-        let (f_mean, f_spread) = if f.is_empty() {
-            (0.0, 0.0)
-        } else {
-            let mean = f.iter().sum::<f64>() / f.len() as f64;
-            let lo = f.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = f.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            (mean, hi - lo)
-        };
-        rows.push(HexRow {
-            dphi,
-            phi,
-            converged: r.converged,
-            stop: r.stop.code().to_string(),
-            f_mean,
-            f_spread,
-            eps: energy_per_bubble(&foam),
-            contacts: foam.contacts().len(),
-            iterations: r.iterations,
-        });
-    }
-    let mut table = CsvTable::new(&[
-        "dphi",
-        "phi",
-        "converged",
-        "stop",
-        "iterations",
-        "contacts",
-        "force",
-        "force_spread",
-        "energy_per_bubble",
-        "force_analytic",
-        "energy_morse_witten",
-        "energy_princen",
-        "energy_eq20",
-        "rel_dev_morse_witten",
-        "rel_dev_princen",
-    ]);
-    let mut md = String::new();
-    let _ = writeln!(
-        md,
-        "# Hexagonal foam (Figure 6a)\n\n{} × {} monodisperse bubbles stepped down from the wet \
-         limit φc = 1 − π/(2√3) = {phi_c:.7}, scheme `{}`, net-force tolerance {:e} γ. \
-         Simulated ε against the analytic Morse–Witten solution, Princen's exact result and \
-         eq. (20). Relative deviations are (simulated − reference)/reference.\n",
-        a.cols, a.rows, params.scheme, params.tolerances.net_force
-    );
-    let _ = writeln!(
-        md,
-        "| Δφ | converged | f (mwfoam) | f (analytic) | ε (mwfoam) | ε Morse–Witten | ε Princen | ε eq. 20 | vs MW | vs Princen |"
-    );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
-    let mut worst: f64 = 0.0;
-    for r in &rows {
-        let (fa, emw, ep, e20) = (
-            hexagonal_force(r.dphi),
-            hexagonal_energy(r.dphi),
-            princen(r.phi),
-            eq20(r.dphi),
-        );
-        // Deviations only for equilibria (a step that failed keeps the last good state).
-        let (dmw, dp) = if r.converged {
-            ((r.eps - emw) / emw, (r.eps - ep) / ep)
-        } else {
-            (f64::NAN, f64::NAN)
-        };
-        if r.converged && dmw.is_finite() {
-            worst = worst.max(dmw.abs());
-        }
-        table.push(&[
-            fmt_real(r.dphi),
-            fmt_real(r.phi),
-            r.converged.to_string(),
-            r.stop.clone(),
-            r.iterations.to_string(),
-            r.contacts.to_string(),
-            fmt_real(r.f_mean),
-            fmt_real(r.f_spread),
-            fmt_real(r.eps),
-            fmt_real(fa),
-            fmt_real(emw),
-            fmt_real(ep),
-            fmt_real(e20),
-            fmt_real(dmw),
-            fmt_real(dp),
-        ]);
-        let num = |v: f64| {
-            if v.is_finite() {
-                format!("{v:.6e}")
-            } else {
-                "—".into()
-            }
-        };
-        let _ = writeln!(
-            md,
-            "| {:.3} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            r.dphi,
-            if r.converged {
-                "yes".to_string()
-            } else {
-                r.stop.clone()
-            },
-            if r.converged {
-                format!("{:.6}", r.f_mean)
-            } else {
-                "—".into()
-            },
-            if fa.is_finite() {
-                format!("{fa:.6}")
-            } else {
-                "none".into()
-            },
-            if r.converged {
-                num(r.eps)
-            } else {
-                "—".into()
-            },
-            num(emw),
-            num(ep),
-            num(e20),
-            if r.converged && dmw.is_finite() {
-                format!("{dmw:+.1e}")
-            } else {
-                "—".into()
-            },
-            if r.converged {
-                format!("{dp:+.2e}")
-            } else {
-                "—".into()
-            },
-        );
-    }
-    let failed: Vec<f64> = rows
-        .iter()
-        .filter(|r| !r.converged)
-        .map(|r| r.dphi)
-        .collect();
-    let _ = writeln!(
-        md,
-        "\nLargest |relative deviation| from the analytic Morse–Witten ε over the converged \
-         steps: {worst:.1e}. {}\n\nThe hexagonal Morse–Witten equations have no solution past \
-         x/R = 2k² (f = 4k = 0.35562, Δφ ≈ 0.02937).\n\nFiles: hexagonal.csv (this table), \
-         eps_hexagonal.svg with its data eps_hexagonal.csv.",
-        if failed.is_empty() {
-            "Every step converged.".to_string()
-        } else {
-            format!(
-                "Not converged at Δφ = {}.",
-                failed
-                    .iter()
-                    .map(|d| format!("{d:.3}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
-        }
-    );
-    table.write(&a.output.join("hexagonal.csv"))?;
-    io::write_atomic(&a.output.join("hexagonal.md"), md.as_bytes())?;
-    let limit: f64 = 0.0293;
-    let grid = log_spaced(a.step.min(5e-4), limit.min(a.to), 80);
-    let plot = Plot {
-        title: format!(
-            "Figure 6a: hexagonal foam ({} × {}), ε vs Δφ",
-            a.cols, a.rows
-        ),
-        x_label: "Δφ = φc − φ".into(),
-        y_label: "ε (eq. 18, per bubble)".into(),
-        log_x: true,
-        log_y: true,
-        series: vec![
-            Series::new(
-                "mwfoam (simulation)",
-                rows.iter()
-                    .filter(|r| r.converged)
-                    .map(|r| (r.dphi, r.eps))
-                    .collect(),
-                Style::Points,
-            ),
-            Series::new(
-                "Morse–Witten, analytic",
-                grid.iter().map(|&d| (d, hexagonal_energy(d))).collect(),
-                Style::Dashed,
-            ),
-            Series::new(
-                "Princen (exact)",
-                grid.iter().map(|&d| (d, princen(phi_c - d))).collect(),
-                Style::Line,
-            ),
-            Series::new(
-                "eq. (20)",
-                grid.iter().map(|&d| (d, eq20(d))).collect(),
-                Style::Dashed,
-            ),
-        ],
+    let mut messages = HexagonalMessages {
+        params: &spec.params,
+        watch: None,
     };
-    write_plot(&a.output, "eps_hexagonal", &plot)?;
+    let outcome =
+        pool.install(|| study::run_hexagonal(&spec, &a.output, stop.token(), &mut messages))?;
+    let failed = outcome.failed();
     log!(
         "hexagonal: {} of {} steps converged in {:.1} s; largest relative deviation from the \
-         analytic Morse–Witten ε {worst:.1e}{} → {}",
-        rows.len() - failed.len(),
-        rows.len(),
+         analytic Morse–Witten ε {:.1e}{} → {}",
+        outcome.rows.len() - failed.len(),
+        outcome.rows.len(),
         t.elapsed().as_secs_f64(),
-        if failed.is_empty() {
-            String::new()
-        } else {
-            format!(
-                "; not converged from Δφ = {:.3} (validity limit ≈ 0.02937)",
-                failed[0]
-            )
+        outcome.worst_deviation(),
+        match failed.first() {
+            None => String::new(),
+            Some(d) => format!("; not converged from Δφ = {d:.3} (validity limit ≈ 0.02937)"),
         },
         a.output.display()
     );
