@@ -13,7 +13,8 @@
 //! Modules, each depending only on those before it: [`stop`], [`files`], [`rows`]
 //! (one relaxation and its typed table row), [`sweep`], [`ensemble`] (settings, seeds,
 //! the directory layout, the parallel run), [`collect`] (ensembles read back, merge),
-//! [`report`] (the analysis), [`hexagonal`] (the hexagonal foam of Figure 6a against its
+//! [`report`] (the analysis), [`demo`] (the README's main job: an ensemble and its
+//! analysis compared with the paper), [`hexagonal`] (the hexagonal foam of Figure 6a against its
 //! references).
 //!
 //! ```no_run
@@ -30,6 +31,7 @@
 //! ```
 
 pub mod collect;
+pub mod demo;
 pub mod ensemble;
 pub mod files;
 pub mod hexagonal;
@@ -39,6 +41,7 @@ pub mod stop;
 pub mod sweep;
 
 pub use collect::{load, merge, EnsembleData, MemberData};
+pub use demo::DemoSpec;
 pub use ensemble::{
     member_seed, run_ensemble, EnsembleObserver, EnsembleRequest, EnsembleSettings,
     EnsembleSummary, MemberOutcome, Shard,
