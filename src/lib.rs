@@ -38,9 +38,6 @@
 
 #![warn(missing_docs)]
 
-// io is not yet documented item by item: their `allow(missing_docs)`
-// removed, `cargo build` lists what is missing.
-
 pub mod analysis;
 pub mod bubbles;
 pub mod contacts;
@@ -48,7 +45,6 @@ pub mod equilibrium;
 pub mod foam;
 pub mod generate;
 pub mod grid;
-#[allow(missing_docs)]
 pub mod io;
 pub mod jamming;
 pub mod math;

@@ -1,11 +1,14 @@
 //! Files: the JSON state, extended XYZ, plain `x y r` text, CSV tables.
 //!
-//! | format | read | write | keeps contacts |
+//! | format (section of docs/formats.md) | read | write | keeps contacts |
 //! |---|---|---|---|
-//! | JSON state ([`state`], schema `mwfoam-state/1`) | [`read_state`], [`read_state_record`] | [`write_state`] | yes: shifts, forces, x_ij, x_ji, exactly |
-//! | extended XYZ ([`xyz`], OVITO/ASE) | [`read_xyz`] | [`write_state_xyz`], [`write_xyz`] | no (per-bubble energy, net force, rattler flag and contact count are written) |
-//! | plain text ([`text`], `x y r` per line, box given separately) | [`read_text`] | — | no |
-//! | CSV tables | — | [`write_csv`], [`CsvTable`] | — |
+//! | JSON state ([`state`], schema `mwfoam-state/1`; "JSON state") | [`read_state`], [`read_state_record`] | [`write_state`] | yes: shifts, forces, x_ij, x_ji, exactly |
+//! | extended XYZ ([`xyz`], OVITO/ASE; "Extended XYZ") | [`read_xyz`] | [`write_state_xyz`], [`write_xyz`] | no (per-bubble energy, net force, rattler flag and contact count are written) |
+//! | plain text ([`text`], `x y r` per line, box given separately; "Plain `x y r` text") | [`read_text`] | — | no |
+//! | CSV tables ("CSV tables") | — | [`write_csv`], [`CsvTable`] | — |
+//!
+//! Units everywhere: lengths in R0 (the mean radius), forces in γ (docs/formats.md, "Units
+//! and conventions common to all files").
 //!
 //! [`read_input`] picks the reader from the file extension (`.json`, `.xyz`/`.extxyz`,
 //! anything else is plain text and needs the box). Each reader is a thin wrapper: it reads
@@ -66,9 +69,13 @@ use std::path::{Path, PathBuf};
 /// column and JSON field. Displays as `foam.xyz, line 7` or `state.json, field radii[3]`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Location {
+    /// The file (or, for text that never was a file, the name given to the parser).
     pub path: PathBuf,
+    /// The line, 1-based (text formats).
     pub line: Option<usize>,
+    /// The column, 1-based (a JSON syntax error).
     pub column: Option<usize>,
+    /// The JSON field, e.g. `radii[3]` or `contact_details[2].shift`.
     pub field: Option<String>,
 }
 
@@ -137,68 +144,140 @@ fn line_note(line: &Option<usize>) -> String {
 /// (boxed to keep the error small).
 #[derive(Debug, thiserror::Error)]
 pub enum IoError {
+    /// The operating system refused a read, write, rename or directory creation.
     #[error("{at}: cannot {action}: {source}")]
     Io {
+        /// The file.
         at: Box<Location>,
+        /// What was attempted, as a verb phrase (`read`, `create`, `rename into place`).
         action: &'static str,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
+    /// A JSON state that is not valid JSON or does not have the state's keys and types
+    /// (docs/formats.md, "JSON state").
     #[error("{at}: malformed JSON: {message}")]
-    Json { at: Box<Location>, message: String },
+    Json {
+        /// The file, with line and column of a syntax error.
+        at: Box<Location>,
+        /// serde_json's description.
+        message: String,
+    },
+    /// The file ends before what its header or syntax announced (fewer bubble lines than
+    /// the XYZ count, a JSON document cut off).
     #[error("{at}: the file is truncated: {detail}")]
-    Truncated { at: Box<Location>, detail: String },
+    Truncated {
+        /// The file (and the line where it ends).
+        at: Box<Location>,
+        /// What was missing.
+        detail: String,
+    },
     #[error(
         "{at}: unexpected line after the {expected} bubbles announced on line 1 (only \
          single-frame files are read; is the count on line 1 right?)"
     )]
-    ExtraLines { at: Box<Location>, expected: usize },
-    #[error("{at}: expected {expected} columns ({layout}), found {found}")]
-    Columns {
+    /// An extended XYZ file with lines after its frame (docs/formats.md, "Extended XYZ":
+    /// one frame only).
+    ExtraLines {
+        /// The first extra line.
         at: Box<Location>,
+        /// The bubble count of line 1.
         expected: usize,
+    },
+    #[error("{at}: expected {expected} columns ({layout}), found {found}")]
+    /// A bubble line of an XYZ or plain text file with the wrong number of columns.
+    Columns {
+        /// The line.
+        at: Box<Location>,
+        /// Columns the format (or the XYZ `Properties=`) asks for.
+        expected: usize,
+        /// Columns on the line.
         found: usize,
+        /// The expected columns by name (e.g. `x y r`).
         layout: String,
     },
     #[error("{at}: cannot parse {field} {text:?} as a number")]
+    /// A value of a text format (extended XYZ, plain text) that does not parse as a number.
     Number {
+        /// The line or field.
         at: Box<Location>,
+        /// What the value is (a column name, the bubble count, a `Lattice=` entry).
         field: String,
+        /// The text found.
         text: String,
     },
     #[error(
         "{at}: the comment line has no Lattice=\"Lx 0 0 0 Ly 0 0 0 Lz\" (the periodic box); \
          add it, or read the file as plain `x y r` text with the box given separately"
     )]
-    MissingLattice { at: Box<Location> },
-    #[error("{at}: Properties={properties} has no {column} column")]
-    MissingColumn {
+    /// An extended XYZ comment line without `Lattice=` (the box; docs/formats.md,
+    /// "Extended XYZ").
+    MissingLattice {
+        /// The comment line (line 2).
         at: Box<Location>,
+    },
+    #[error("{at}: Properties={properties} has no {column} column")]
+    /// An extended XYZ `Properties=` without a column the reader needs (`pos`, `radius`).
+    MissingColumn {
+        /// The comment line.
+        at: Box<Location>,
+        /// The missing column.
         column: String,
+        /// The `Properties=` value found.
         properties: String,
     },
+    /// A malformed header: the XYZ count line or comment line (unbalanced quotes, a
+    /// `Lattice=` that is not a diagonal 2D box, an unreadable `Properties=`).
     #[error("{at}: {detail}")]
-    BadHeader { at: Box<Location>, detail: String },
-    #[error("{at}: duplicate header key {key:?}")]
-    DuplicateKey { at: Box<Location>, key: String },
-    #[error("{at}: {what} is {declared} but {found} found")]
-    CountMismatch {
+    BadHeader {
+        /// The header line.
         at: Box<Location>,
+        /// What is wrong, as a sentence.
+        detail: String,
+    },
+    #[error("{at}: duplicate header key {key:?}")]
+    /// An extended XYZ comment line that gives a key twice.
+    DuplicateKey {
+        /// The comment line.
+        at: Box<Location>,
+        /// The key.
+        key: String,
+    },
+    #[error("{at}: {what} is {declared} but {found} found")]
+    /// Lists of a JSON state whose lengths disagree: `positions` or `bubble_energy` against
+    /// `radii`, `n_bubbles` or `n_contacts` against the lists, `contacts` against
+    /// `contact_details`.
+    CountMismatch {
+        /// The field.
+        at: Box<Location>,
+        /// What is counted.
         what: String,
+        /// The count the file declares.
         declared: usize,
+        /// The count of the data.
         found: usize,
     },
     #[error("{at}: bubble {bubble}: radius {} is not finite and positive", number(*.radius))]
+    /// A radius that is not finite and positive.
     BadRadius {
+        /// The line or field.
         at: Box<Location>,
+        /// The bubble (0-based).
         bubble: usize,
+        /// The radius read (R0).
         radius: Real,
     },
     #[error("{at}: bubble {bubble}: {axis} coordinate {} is not finite", number(*.value))]
+    /// A centre coordinate that is not finite.
     BadCoordinate {
+        /// The line or field.
         at: Box<Location>,
+        /// The bubble (0-based).
         bubble: usize,
+        /// `x` or `y`.
         axis: char,
+        /// The coordinate read (R0).
         value: Real,
     },
     #[error(
@@ -206,56 +285,107 @@ pub enum IoError {
         number(*.lx),
         number(*.ly)
     )]
+    /// Box sides that are not finite and positive.
     BadBox {
+        /// Where the box was read (`box`, `Lattice=`, or the caller's box for plain text).
         at: Box<Location>,
+        /// Side along x (R0).
         lx: Real,
+        /// Side along y (R0).
         ly: Real,
     },
     #[error("{at}: a foam needs at least 2 bubbles, found {found}")]
-    TooFewBubbles { at: Box<Location>, found: usize },
+    /// Fewer than 2 bubbles.
+    TooFewBubbles {
+        /// The file.
+        at: Box<Location>,
+        /// Bubbles found.
+        found: usize,
+    },
     #[error(
         "{at}: bubbles {first}{} and {second}{} have coincident centres: distance {distance:e} \
          after wrapping into the box, below 1e-9 R0", line_note(.first_line), line_note(.second_line)
     )]
+    /// Two centres closer than 1e-9 R0 after wrapping into the box.
     CoincidentCentres {
+        /// The file.
         at: Box<Location>,
+        /// The first bubble (0-based).
         first: usize,
+        /// The second bubble (0-based).
         second: usize,
+        /// The line of the first bubble (text formats).
         first_line: Option<usize>,
+        /// The line of the second bubble (text formats).
         second_line: Option<usize>,
+        /// Their minimum-image distance (R0).
         distance: Real,
     },
     /// A foam-level check failed, above all [`FoamError::BubbleTooLarge`].
     #[error("{at}: {source}{hint}")]
     Foam {
+        /// The file.
         at: Box<Location>,
+        /// The foam's check that failed.
         #[source]
         source: FoamError,
         /// Extra advice (e.g. "is the radius column a diameter?"), empty if none.
         hint: String,
     },
     #[error("{at}: contact {contact}: {detail}")]
+    /// A contact of a JSON state that is not one: a bubble index out of range or the same
+    /// bubble twice, a non-finite force or deformation, an image shift beyond
+    /// [`MAX_IMAGE_SHIFT`], an entry of `contacts` that disagrees with `contact_details`.
     BadContact {
+        /// The field.
         at: Box<Location>,
+        /// The contact (0-based, in the file's order).
         contact: usize,
+        /// What is wrong, as a sentence.
         detail: String,
     },
     #[error(
         "{at}: unsupported schema {found:?} (this mwfoam reads {})",
         state::STATE_SCHEMA
     )]
-    Schema { at: Box<Location>, found: String },
+    /// A JSON state whose `schema` is not [`STATE_SCHEMA`].
+    Schema {
+        /// The `schema` field.
+        at: Box<Location>,
+        /// The schema found.
+        found: String,
+    },
+    /// A path or argument a reader or writer cannot take: a box given for a file that
+    /// carries its own, an input that is not a regular file or is larger than
+    /// [`MAX_INPUT_BYTES`], an output that is a directory, block device or socket
+    /// ([`output_target`]).
     #[error("{at}: {detail}")]
-    BadParameter { at: Box<Location>, detail: String },
+    BadParameter {
+        /// The field.
+        at: Box<Location>,
+        /// What is wrong, as a sentence.
+        detail: String,
+    },
     #[error(
         "{at}: a plain `x y r` file does not carry the box: give it (Lx Ly), or use extended \
          XYZ with Lattice= or a JSON state"
     )]
-    NeedBox { at: Box<Location> },
+    /// A plain `x y r` file read without a box (docs/formats.md, "Plain `x y r` text").
+    NeedBox {
+        /// The file.
+        at: Box<Location>,
+    },
     #[error(
         "{at}: extended XYZ comment key {key:?} must be non-empty, without spaces, quotes or '='"
     )]
-    BadCommentKey { at: Box<Location>, key: String },
+    /// A key for an extended XYZ comment line that cannot be written so that readers parse
+    /// it back (empty, or with spaces, quotes or `=`).
+    BadCommentKey {
+        /// The file being written.
+        at: Box<Location>,
+        /// The key.
+        key: String,
+    },
 }
 
 impl IoError {
@@ -540,17 +670,20 @@ pub fn write_csv<S: AsRef<str>>(
     t.write(path)
 }
 
-/// A CSV table built row by row and written atomically (rewrite the whole table after each
+/// A CSV table (docs/formats.md, "CSV tables") built row by row and written atomically (rewrite the whole table after each
 /// row for a table that is always complete on disk).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct CsvTable {
     /// Lines written before the header as `# ...` (settings, seed, command); empty by default.
     pub comments: Vec<String>,
+    /// The column names.
     pub header: Vec<String>,
+    /// The rows, each a list of fields as written (quoted on output where needed).
     pub rows: Vec<Vec<String>>,
 }
 
 impl CsvTable {
+    /// An empty table with these columns.
     pub fn new(header: &[&str]) -> Self {
         Self {
             comments: Vec::new(),
@@ -584,6 +717,7 @@ impl CsvTable {
         out
     }
 
+    /// Write the table to `path` ([`CsvTable::to_csv`], atomically through [`write_atomic`]).
     pub fn write(&self, path: &Path) -> Result<(), IoError> {
         write_atomic(path, self.to_csv().as_bytes())
     }

@@ -1,7 +1,7 @@
 //! The JSON state file, schema `mwfoam-state/1`: everything needed to restart a relaxation
 //! or a sweep from a foam (box, radii, positions, the contact network with forces and
 //! deformations), the observables of the state, and the settings, seed, version and command
-//! that made it.
+//! that made it. docs/formats.md, "JSON state", describes the same file for users.
 //!
 //! Numbers are written in the shortest form that reads back to the same `f64` and are read
 //! back correctly rounded, so state → file → state loses nothing. Positions are written
@@ -106,16 +106,22 @@ fn default_scheme() -> String {
     Scheme::default().name().to_string()
 }
 
-/// One contact in full: bubble `i`, the image `shift` of bubble `j`, force and deformations.
+/// One contact in full: bubble `i`, the image `shift` of bubble `j`, force and deformations
+/// (an entry of `contact_details`, module docs and docs/formats.md, "JSON state").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ContactDetail {
+    /// The lower bubble index.
     pub i: usize,
+    /// The higher bubble index.
     pub j: usize,
+    /// The image of bubble j that i touches, in boxes: the contact vector is
+    /// c_j + (sx Lx, sy Ly) − c_i.
     pub shift: [i32; 2],
+    /// The contact force F (γ), eq. (10).
     pub force: Real,
-    /// Deformation of bubble i.
+    /// Deformation of bubble i at this contact (R0, eq. 10).
     pub x_ij: Real,
-    /// Deformation of bubble j.
+    /// Deformation of bubble j at this contact (R0, eq. 10).
     pub x_ji: Real,
 }
 
@@ -123,7 +129,9 @@ pub struct ContactDetail {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct PaperRecord {
+    /// Damping a of the force update, eq. (14) ([`PaperParams::damping`]).
     pub damping: Real,
+    /// Step b of the centre update, eq. (16), in R0/γ ([`PaperParams::step`]).
     pub step: Real,
 }
 
@@ -141,13 +149,21 @@ impl Default for PaperRecord {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct FireRecord {
+    /// First time step ([`FireParams::dt_initial`]).
     pub dt_initial: Real,
+    /// Largest time step ([`FireParams::dt_max`]).
     pub dt_max: Real,
+    /// Steps with positive power before dt may grow ([`FireParams::n_min`]).
     pub n_min: usize,
+    /// dt growth factor ([`FireParams::f_inc`]).
     pub f_inc: Real,
+    /// dt shrink factor on negative power ([`FireParams::f_dec`]).
     pub f_dec: Real,
+    /// Initial mixing α ([`FireParams::alpha_start`]).
     pub alpha_start: Real,
+    /// α decay ([`FireParams::f_alpha`]).
     pub f_alpha: Real,
+    /// Whether g-matrix blocks are reused between steps ([`FireParams::reuse_blocks`]).
     pub reuse_blocks: bool,
 }
 
@@ -176,12 +192,19 @@ pub struct ParamsRecord {
     pub tolerance: Real,
     /// Net-force tolerance relative to the mean contact force (0: not used).
     pub relative_tolerance: Real,
+    /// Largest allowed residual of eqs. (10) and (11) (R0).
     pub deformation_tolerance: Real,
+    /// Largest allowed eq. (17) overlap of a non-contacting pair (R0).
     pub overlap_tolerance: Real,
+    /// Largest allowed negative contact force (γ).
     pub negative_force_tolerance: Real,
+    /// Iteration cap (FIRE steps, or paper iterations).
     pub max_iterations: usize,
+    /// Neighbour-list skin (R0).
     pub skin: Real,
+    /// The paper scheme's parameters.
     pub paper: PaperRecord,
+    /// FIRE's parameters.
     pub fire: FireRecord,
 }
 
@@ -251,16 +274,21 @@ impl ParamsRecord {
     }
 }
 
-/// The content of a state file (see the module docs for the schema). Build it with
+/// The content of a state file (the module docs and docs/formats.md, "JSON state", give
+/// the schema; every field is the key of the same name, `box_sides` is `box`). Build it with
 /// [`StateRecord::new`], write it with [`write_state`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StateRecord {
+    /// `"mwfoam-state/1"` ([`STATE_SCHEMA`]); empty when the file has none.
     #[serde(default)]
     pub schema: String,
+    /// Version of mwfoam that wrote the file.
     #[serde(default)]
     pub mwfoam_version: String,
+    /// Liquid fraction φ = 1 − Σ π R_i² / (Lx Ly); NaN when absent or `null`.
     #[serde(default = "nan", deserialize_with = "nullable")]
     pub phi: Real,
+    /// ε of eq. (18) per bubble; NaN when absent or `null`.
     #[serde(default = "nan", deserialize_with = "nullable")]
     pub energy_per_bubble: Real,
     /// None when no solve was run.
@@ -269,52 +297,76 @@ pub struct StateRecord {
     /// Why the solve stopped; present exactly when `converged` is not `Some(true)`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
+    /// The stop reason's code ([`crate::solver::StopReason::code`], `converged` too, or
+    /// `not_solved` when no solve was run); None only in files written without it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stop: Option<String>,
+    /// Iterations of the solve (FIRE steps or paper iterations; 0 if none).
     #[serde(default)]
     pub iterations: usize,
+    /// Largest net force |eq. 13| on a bubble (γ).
     #[serde(default = "nan", deserialize_with = "nullable")]
     pub max_net_force: Real,
+    /// Mean coordination Z = 2M/N.
     #[serde(default = "nan", deserialize_with = "nullable")]
     pub z: Real,
+    /// Z over the non-rattlers.
     #[serde(default = "nan", deserialize_with = "nullable")]
     pub z_nonrattler: Real,
+    /// Z_c = 4 (1 − 1/N') of the N' non-rattlers.
     #[serde(default = "nan", deserialize_with = "nullable")]
     pub z_isostatic: Real,
+    /// N; checked against `radii` when given.
     #[serde(default)]
     pub n_bubbles: Option<usize>,
+    /// M; checked against the contact list when given.
     #[serde(default)]
     pub n_contacts: Option<usize>,
+    /// Bubbles with fewer than 3 contacts once the other rattlers are removed.
     #[serde(default)]
     pub n_rattlers: Option<usize>,
+    /// Contacts created during the solve (None if none was run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contacts_added: Option<usize>,
+    /// Contacts removed during the solve (None if none was run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contacts_removed: Option<usize>,
+    /// Force solves and their Newton and CG iterations, summed over the relaxation (the
+    /// default schemes; None for the paper's scheme and when no solve was run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub force_solve_work: Option<ForceSolveWork>,
+    /// Polydispersity std(R)/⟨R⟩.
     #[serde(default = "nan", deserialize_with = "nullable")]
     pub polydispersity_cv: Real,
+    /// The paper's polydispersity sqrt(⟨R²⟩/⟨R⟩²) − 1.
     #[serde(default = "nan", deserialize_with = "nullable")]
     pub polydispersity_paper: Real,
+    /// The periodic box [Lx, Ly] (R0), key `box`; the box is [0, Lx) × [0, Ly).
     #[serde(rename = "box")]
     pub box_sides: [Real; 2],
+    /// Undeformed radii R_i (R0), in input order.
     pub radii: Vec<Real>,
+    /// Centres [x, y] (R0), wrapped into the box.
     pub positions: Vec<[Real; 2]>,
     /// `[i, j, F]` with i < j, in the order of `contact_details`.
     #[serde(default)]
     pub contacts: Vec<(usize, usize, Real)>,
+    /// Every contact in full, in the order of `contacts`.
     #[serde(default)]
     pub contact_details: Vec<ContactDetail>,
     /// Derived, not read back into the foam; non-finite entries are written as `null`.
     #[serde(default, deserialize_with = "nullable_list")]
     pub bubble_energy: Vec<Real>,
+    /// The scheme of the solve: `fire`, `newton` or `paper` ([`Scheme::name`]).
     #[serde(default = "default_scheme")]
     pub scheme: String,
+    /// The solver settings (missing keys take the defaults).
     #[serde(default)]
     pub parameters: ParamsRecord,
+    /// The seed that generated the configuration, if known.
     #[serde(default)]
     pub seed: Option<u64>,
+    /// The command line that wrote the file, if any.
     #[serde(default)]
     pub command: Option<String>,
 }

@@ -1,4 +1,5 @@
-//! Plain text: one bubble per line as `x y r`, the box given separately (on the command line).
+//! Plain text: one bubble per line as `x y r`, the box given separately (on the command line;
+//! docs/formats.md, "Plain `x y r` text").
 //!
 //! ```text
 //! # exported from Surface Evolver, box 10 x 10

@@ -1,4 +1,4 @@
-//! Extended XYZ, as OVITO and ASE read and write it.
+//! Extended XYZ, as OVITO and ASE read and write it (docs/formats.md, "Extended XYZ").
 //!
 //! # Written
 //!
