@@ -11,12 +11,32 @@ line tension γ = 1, lengths in the mean radius R0, forces in γ; liquid fractio
     print(result.converged, result.energy_per_bubble, result.z)
     foam.write("relaxed.json")
 
-`sweep` and `ensemble` run the command line's studies (same files, same resume) and
+`sweep`, `ensemble` and `hexagonal` run the command line's studies (same files, same resume) and
 return their tables as dicts of numpy arrays (`pandas.DataFrame(table)`). Every long call
 releases the GIL; Ctrl-C (or a set `Stop`) ends it cleanly at its next iteration. Errors are exceptions carrying the library's message: `ValueError` for bad
 input, `OSError` and its subclasses for files.
 """
 
-from ._mwfoam import Foam, Result, Stop, __version__, ensemble, generate, read, sweep
+from ._mwfoam import (
+    Foam,
+    Result,
+    Stop,
+    __version__,
+    ensemble,
+    generate,
+    hexagonal,
+    read,
+    sweep,
+)
 
-__all__ = ["Foam", "Result", "Stop", "ensemble", "generate", "read", "sweep", "__version__"]
+__all__ = [
+    "Foam",
+    "Result",
+    "Stop",
+    "ensemble",
+    "generate",
+    "hexagonal",
+    "read",
+    "sweep",
+    "__version__",
+]

@@ -7,7 +7,17 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
-__all__ = ["Foam", "Result", "Stop", "ensemble", "generate", "read", "sweep", "__version__"]
+__all__ = [
+    "Foam",
+    "Result",
+    "Stop",
+    "ensemble",
+    "generate",
+    "hexagonal",
+    "read",
+    "sweep",
+    "__version__",
+]
 
 _Path = Union[str, PathLike[str]]
 _Floats = npt.ArrayLike
@@ -193,3 +203,22 @@ def ensemble(
     the members k ≡ i mod m. Returns the rows of every complete member of the shard:
     ``member``, ``seed``, then the columns of sweep.csv. Failed members raise RuntimeError
     (with ``.table``); on ``stop`` the complete members are returned."""
+
+def hexagonal(
+    out: Optional[_Path] = None,
+    cols: int = 6,
+    rows: int = 6,
+    step: float = 0.001,
+    to: float = 0.03,
+    scheme: Optional[str] = None,
+    tolerance: Optional[float] = None,
+    max_iterations: Optional[int] = None,
+    threads: Optional[int] = None,
+    stop: Optional[Stop] = None,
+) -> _Table:
+    """The hexagonal foam of Figure 6a as ``mwfoam hexagonal`` runs it: a ``cols`` × ``rows``
+    lattice stepped down from the wet limit by ``step`` in Δφ up to ``to``, against the
+    analytic Morse–Witten solution, Princen and eq. (20). Returns the table in the columns
+    of hexagonal.csv (NaN where the CSV is blank: no equilibrium, or no analytic root past
+    Δφ ≈ 0.02937); with ``out`` also writes the command line's files there. On ``stop``
+    RuntimeError, on Ctrl-C KeyboardInterrupt, with nothing written."""

@@ -905,6 +905,94 @@ fn ensemble<'py>(
     Ok(table)
 }
 
+/// The hexagonal foam of Figure 6a as `mwfoam hexagonal` runs it: a `cols` × `rows`
+/// monodisperse lattice stepped down from the wet limit φc = 1 − π/(2√3) by `step` in
+/// Δφ = φc − φ up to `to`, each step relaxed from the previous one and compared with the
+/// analytic Morse–Witten solution, Princen's exact result and eq. (20). With `out`, also
+/// writes the command line's files there (hexagonal.csv, hexagonal.md, eps_hexagonal.svg,
+/// eps_hexagonal.csv).
+///
+/// Returns the table of every step (dict of numpy arrays, `pandas.DataFrame(table)`) in
+/// the columns of hexagonal.csv: a step that did not converge is a row whose `force`,
+/// `force_spread`, `energy_per_bubble` and deviations are NaN (it has no equilibrium), as
+/// are `force_analytic` and `energy_morse_witten` past the validity limit (Δφ ≈ 0.02937).
+/// On `stop` or Ctrl-C the study ends at its next iteration with nothing written, raising
+/// `RuntimeError` resp. `KeyboardInterrupt`.
+#[pyfunction]
+#[pyo3(signature = (out=None, cols=6, rows=6, step=0.001, to=0.03, scheme=None, tolerance=None, max_iterations=None, threads=None, stop=None))]
+#[allow(clippy::too_many_arguments)]
+fn hexagonal<'py>(
+    py: Python<'py>,
+    out: Option<PathBuf>,
+    cols: usize,
+    rows: usize,
+    step: f64,
+    to: f64,
+    scheme: Option<&str>,
+    tolerance: Option<f64>,
+    max_iterations: Option<usize>,
+    threads: Option<usize>,
+    stop: Option<PyRef<'py, Stop>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let spec = study::HexagonalSpec {
+        cols,
+        rows,
+        step,
+        to,
+        params: solver_params(scheme, tolerance, max_iterations)?,
+    };
+    spec.check().map_err(study_error)?;
+    let stop = token(stop.as_deref());
+    let (result, raised) = run_watched(py, &stop, || {
+        on_threads(threads, || match &out {
+            Some(dir) => study::run_hexagonal(&spec, dir, &stop, &mut ()).map(|o| o.rows),
+            None => study::hexagonal::hexagonal_steps(&spec, &stop, &mut ()),
+        })
+    });
+    if let Some(e) = raised {
+        return Err(e);
+    }
+    let steps = result?.map_err(|e| match e {
+        study::StudyError::Stopped(cause) => {
+            PyRuntimeError::new_err(format!("hexagonal: {cause}; nothing was written"))
+        }
+        e => study_error(e),
+    })?;
+    let t = PyDict::new(py);
+    let real = |f: &dyn Fn(&study::HexagonalRow) -> Option<f64>| {
+        PyArray1::from_vec(py, steps.iter().map(|r| f(r).unwrap_or(f64::NAN)).collect())
+            .into_any()
+    };
+    for name in study::hexagonal::HEXAGONAL_COLUMNS {
+        let column = match name {
+            "dphi" => real(&|r| Some(r.dphi)),
+            "phi" => real(&|r| Some(r.phi)),
+            "converged" => {
+                PyArray1::from_vec(py, steps.iter().map(|r| r.converged).collect()).into_any()
+            }
+            "stop" => str_array(py, steps.iter().map(|r| r.stop.code().to_string()))?,
+            "iterations" => int_array(py, steps.iter().map(|r| r.iterations)),
+            "contacts" => int_array(py, steps.iter().map(|r| r.contacts)),
+            "force" => real(&|r| r.force),
+            "force_spread" => real(&|r| r.force_spread),
+            "energy_per_bubble" => real(&|r| r.energy_per_bubble),
+            "force_analytic" => real(&|r| r.force_analytic),
+            "energy_morse_witten" => real(&|r| r.energy_morse_witten),
+            "energy_princen" => real(&|r| Some(r.energy_princen)),
+            "energy_eq20" => real(&|r| Some(r.energy_eq20)),
+            "rel_dev_morse_witten" => real(&|r| r.rel_dev_morse_witten()),
+            "rel_dev_princen" => real(&|r| r.rel_dev_princen()),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "hexagonal column {other:?} is not known to this mwfoam package"
+                )))
+            }
+        };
+        t.set_item(name, column)?;
+    }
+    Ok(t)
+}
+
 #[pymodule]
 fn _mwfoam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyFoam>()?;
@@ -914,6 +1002,7 @@ fn _mwfoam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(generate, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(ensemble, m)?)?;
+    m.add_function(wrap_pyfunction!(hexagonal, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

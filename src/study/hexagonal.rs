@@ -9,6 +9,7 @@
 //! A step that did not converge has no equilibrium: its force and ε are `None` (blank in
 //! the CSV, "—" in the report), never the previous step's numbers.
 
+use super::files::create_dir;
 use super::report::write_plot;
 use super::rows::Step;
 use super::{Stop, StudyError};
@@ -405,8 +406,8 @@ impl HexagonalOutcome {
     }
 }
 
-/// Run the hexagonal study of `spec` ([`hexagonal_steps`]) and write into `dir` (which must
-/// exist) `hexagonal.csv`, `hexagonal.md` and the plot `eps_hexagonal.svg` with its data
+/// Run the hexagonal study of `spec` ([`hexagonal_steps`]) and write into `dir` (created
+/// if missing) `hexagonal.csv`, `hexagonal.md` and the plot `eps_hexagonal.svg` with its data
 /// `eps_hexagonal.csv`. Nothing is written when `stop` fires first.
 pub fn run_hexagonal(
     spec: &HexagonalSpec,
@@ -414,6 +415,8 @@ pub fn run_hexagonal(
     stop: &Stop,
     observer: &mut dyn HexagonalObserver,
 ) -> Result<HexagonalOutcome, StudyError> {
+    spec.check()?;
+    create_dir(dir)?;
     let outcome = HexagonalOutcome {
         rows: hexagonal_steps(spec, stop, observer)?,
     };

@@ -15,7 +15,7 @@
 //! the directory layout, the parallel run), [`collect`] (ensembles read back, merge),
 //! [`report`] (the analysis), [`demo`] (the README's main job: an ensemble and its
 //! analysis compared with the paper), [`hexagonal`] (the hexagonal foam of Figure 6a against its
-//! references).
+//! references), [`two_bubble`] (two bubbles of Figure 3 against eq. 9).
 //!
 //! ```no_run
 //! use mwfoam::study::{self, EnsembleRequest, EnsembleSettings, Stop};
@@ -39,6 +39,7 @@ pub mod report;
 pub mod rows;
 pub mod stop;
 pub mod sweep;
+pub mod two_bubble;
 
 pub use collect::{load, merge, EnsembleData, MemberData};
 pub use demo::DemoSpec;

@@ -3,16 +3,12 @@
 use crate::cli::{HexagonalArgs, RenderArgs, TwoBubbleArgs};
 use crate::sweep::{read_input, solver_params, Input};
 use crate::util::{ensure_dir, thread_pool, CliError, Stop, Watch};
-use mwfoam::io::{self, fmt_real, CsvTable};
-use mwfoam::morse_witten::two_bubble_separation_change;
+use mwfoam::io;
 use mwfoam::reference::hexagonal_wet_limit;
-use mwfoam::render::{self, FoamPictureOptions, Plot, Series, Style};
+use mwfoam::render::{self, FoamPictureOptions};
 use mwfoam::solver::{Progress, SolverParams};
-use mwfoam::study::report::write_plot;
+use mwfoam::study::two_bubble::{self, TwoBubbleSpec};
 use mwfoam::study::{self, HexagonalObserver, HexagonalRow, HexagonalSpec};
-use mwfoam::two_bubble::{two_bubble_table, MAX_FORCE};
-use std::f64::consts::PI;
-use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -89,148 +85,20 @@ pub fn run_hexagonal(a: &HexagonalArgs) -> Result<(), CliError> {
 // Two bubbles (Figure 3).
 // ---------------------------------------------------------------------------------------
 
-/// ΔR/R0 of Figure 3.
-pub const TWO_BUBBLE_DELTA_R: [f64; 3] = [0.0, 0.2, 0.4];
-
 pub fn run_two_bubble(a: &TwoBubbleArgs) -> Result<(), CliError> {
-    if a.max_force >= MAX_FORCE {
-        return Err(CliError::Input(format!(
-            "--max-force {}: the profile self-intersects beyond f = {MAX_FORCE:.3}",
-            a.max_force
-        )));
-    }
-    if a.points == 0 || a.points > 200 {
-        return Err(CliError::Input(format!(
-            "--points {}: need 1 to 200 forces",
-            a.points
-        )));
-    }
+    let spec = TwoBubbleSpec {
+        max_force: a.max_force,
+        points: a.points,
+    };
+    spec.forces()?;
     ensure_dir(&a.output)?;
-    let forces: Vec<f64> = (1..=a.points)
-        .map(|k| a.max_force * k as f64 / a.points as f64)
-        .collect();
     let t = Instant::now();
-    let rows = two_bubble_table(&forces, &TWO_BUBBLE_DELTA_R);
-    let mut table = CsvTable::new(&[
-        "delta_r",
-        "force",
-        "geometric",
-        "eq9",
-        "eq9_relative_error",
-        "linear",
-        "linear_relative_error",
-    ]);
-    let mut md = String::new();
-    let _ = writeln!(
-        md,
-        "# Two bubbles (Figure 3)\n\nR1 = 1 + ΔR, R2 = 1 − ΔR pressed together by a point \
-         force f: 1 − Δ12/2R0 from overlapping the drawn outlines (geometric) against eq. (9) \
-         and its linear part 3f/4π; relative errors are (theory − geometric)/geometric.\n"
-    );
-    let _ = writeln!(
-        md,
-        "| ΔR | f | geometric 1 − Δ12/2R0 | eq. (9) | eq. (9) rel. error | linear-only rel. error |"
-    );
-    let _ = writeln!(md, "|---|---|---|---|---|---|");
-    let mut worst: f64 = 0.0;
-    for r in &rows {
-        let linear = 3.0 * r.force / (4.0 * PI);
-        worst = worst.max(r.eq9_relative_error.abs());
-        table.push(&[
-            fmt_real(r.delta_r),
-            fmt_real(r.force),
-            fmt_real(r.separation_change),
-            fmt_real(r.eq9),
-            fmt_real(r.eq9_relative_error),
-            fmt_real(linear),
-            fmt_real(r.linear_relative_error),
-        ]);
-        let _ = writeln!(
-            md,
-            "| {:.1} | {:.3} | {:.6} | {:.6} | {:+.4} | {:+.3} |",
-            r.delta_r,
-            r.force,
-            r.separation_change,
-            r.eq9,
-            r.eq9_relative_error,
-            r.linear_relative_error
-        );
-    }
-    let _ = writeln!(
-        md,
-        "\nLargest |relative error| of eq. (9) for f ≤ {}: {:.2} % (the paper: below 2 % for \
-         f < 0.5).\n\nFiles: two_bubble_table.csv (this table), two_bubble.svg and \
-         two_bubble_error.svg with their data beside them (.csv).",
-        a.max_force,
-        100.0 * worst
-    );
-    table.write(&a.output.join("two_bubble_table.csv"))?;
-    io::write_atomic(&a.output.join("two_bubble.md"), md.as_bytes())?;
-    let fine: Vec<f64> = (0..=50).map(|k| a.max_force * k as f64 / 50.0).collect();
-    let mut series = Vec::new();
-    for &dr in &TWO_BUBBLE_DELTA_R {
-        series.push(Series::new(
-            format!("geometric, ΔR = {dr}"),
-            rows.iter()
-                .filter(|r| r.delta_r == dr)
-                .map(|r| (r.force, r.separation_change))
-                .collect(),
-            Style::Points,
-        ));
-        series.push(Series::new(
-            format!("eq. (9), ΔR = {dr}"),
-            fine.iter()
-                .map(|&f| (f, two_bubble_separation_change(f, dr)))
-                .collect(),
-            Style::Line,
-        ));
-    }
-    series.push(Series::new(
-        "linear part 3f/4π",
-        fine.iter().map(|&f| (f, 3.0 * f / (4.0 * PI))).collect(),
-        Style::Dashed,
-    ));
-    write_plot(
-        &a.output,
-        "two_bubble",
-        &Plot {
-            title: "Figure 3: two bubbles, change in separation vs force".into(),
-            x_label: "f = F/γ".into(),
-            y_label: "1 − Δ12/(2R0)".into(),
-            log_x: false,
-            log_y: false,
-            series,
-        },
-    )?;
-    write_plot(
-        &a.output,
-        "two_bubble_error",
-        &Plot {
-            title: "Figure 3: relative error of eq. (9)".into(),
-            x_label: "f = F/γ".into(),
-            y_label: "(eq. 9 − geometric)/geometric (%)".into(),
-            log_x: false,
-            log_y: false,
-            series: TWO_BUBBLE_DELTA_R
-                .iter()
-                .map(|&dr| {
-                    Series::new(
-                        format!("ΔR = {dr}"),
-                        rows.iter()
-                            .filter(|r| r.delta_r == dr)
-                            .map(|r| (r.force, 100.0 * r.eq9_relative_error))
-                            .collect(),
-                        Style::Line,
-                    )
-                })
-                .collect(),
-        },
-    )?;
+    let outcome = two_bubble::run_two_bubble(&spec, &a.output)?;
     log!(
         "two-bubble: {} rows in {:.1} s; largest |relative error| of eq. (9) {:.2} % for f ≤ {} → {}",
-        rows.len(),
+        outcome.rows.len(),
         t.elapsed().as_secs_f64(),
-        100.0 * worst,
+        100.0 * outcome.worst_error(),
         a.max_force,
         a.output.display()
     );
