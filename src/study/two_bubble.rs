@@ -215,3 +215,26 @@ pub fn run_two_bubble(spec: &TwoBubbleSpec, dir: &Path) -> Result<TwoBubbleOutco
     write_plot(dir, "two_bubble_error", &outcome.error_plot())?;
     Ok(outcome)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_forces_are_evenly_spaced_and_bad_settings_are_refused() {
+        let spec = TwoBubbleSpec {
+            max_force: 0.5,
+            points: 4,
+        };
+        assert_eq!(spec.forces().unwrap(), [0.125, 0.25, 0.375, 0.5]);
+        let past = TwoBubbleSpec {
+            max_force: MAX_FORCE,
+            ..spec
+        };
+        assert!(
+            matches!(past.forces(), Err(StudyError::Invalid(m)) if m.contains("self-intersects"))
+        );
+        let none = TwoBubbleSpec { points: 0, ..spec };
+        assert!(matches!(none.forces(), Err(StudyError::Invalid(m)) if m.contains("1 to 200")));
+    }
+}
