@@ -781,3 +781,147 @@ fn family4_a_first_sigterm_stops_a_large_relaxation_within_about_a_second() {
     assert!(took < Duration::from_secs(2), "{took:?}");
     assert!(read(&out).contains("\"stop\": \"interrupted\""));
 }
+
+/// The rows of a sweep table, split (no field of these tables holds a quoted comma before
+/// the reason, the last column).
+fn table(csv: &str) -> Vec<Vec<String>> {
+    csv.lines()
+        .map(|l| l.splitn(15, ',').map(str::to_string).collect())
+        .collect()
+}
+
+/// 30 bubbles swept past the validity limit (0.14 → 0.08 by 0.01): the steps from φ = 0.1 on
+/// reach no state. Their rows leave every measured cell empty (never the last converged
+/// step's ε, Z and net force), no state file is written for them, the next step starts from
+/// the last state reached, a resume from such a row goes on from that state to the same
+/// rows, and a damaged state file of a finished step is noticed on resume.
+#[test]
+fn family6_a_step_that_reaches_no_state_has_an_empty_row_and_no_state_file() {
+    let d = Scratch::new("stale-rows");
+    let st = start(&d);
+    let out = d.path("sweep");
+    let args = [
+        "sweep",
+        s(&st),
+        "--from",
+        "0.14",
+        "--to",
+        "0.08",
+        "--step",
+        "0.01",
+        "-o",
+        s(&out),
+    ];
+    let log = exits(&args, 0, &["4 of 7 steps converged"]);
+    assert!(
+        log.contains("φ = 0.1000  NOT converged (validity_exceeded)  no state could be solved"),
+        "{log}"
+    );
+    let csv = read(&out.join("sweep.csv"));
+    let rows = table(&csv);
+    assert_eq!(rows.len(), 8, "{csv}");
+    for r in &rows[1..5] {
+        assert_eq!(r[1], "true", "{r:?}");
+        assert!(
+            r[3..10].iter().chain(&r[11..13]).all(|c| !c.is_empty()),
+            "{r:?}"
+        );
+    }
+    for r in &rows[5..] {
+        assert_eq!(r[1], "false", "{r:?}");
+        assert_eq!(r[13], "validity_exceeded", "{r:?}");
+        // max_net_force … removed, z_isostatic, n_rattlers: empty; wall_s is measured.
+        assert!(
+            r[3..10].iter().chain(&r[11..13]).all(String::is_empty),
+            "{r:?}"
+        );
+        assert!(!r[10].is_empty(), "{r:?}");
+    }
+    for phi in ["0.1400", "0.1300", "0.1200", "0.1100"] {
+        assert!(out.join(format!("state_{phi}.json")).is_file(), "{phi}");
+    }
+    for phi in ["0.1000", "0.0900", "0.0800"] {
+        assert!(!out.join(format!("state_{phi}.json")).exists(), "{phi}");
+    }
+    // Resume after the first empty row: from the state of 0.11, to the same rows.
+    let head: Vec<&str> = csv.lines().take(6).collect();
+    fs::write(out.join("sweep.csv"), head.join("\n") + "\n").unwrap();
+    exits(
+        &args,
+        0,
+        &[
+            "resuming: 5 of 7 steps already finished",
+            "going on from",
+            "state_0.1100.json",
+        ],
+    );
+    let again = read(&out.join("sweep.csv"));
+    assert_eq!(
+        common::without_wall(&again),
+        common::without_wall(&csv),
+        "{again}"
+    );
+    // A truncated state of a finished step is noticed before any work.
+    let mid = out.join("state_0.1200.json");
+    let text = read(&mid);
+    fs::write(&mid, &text[..text.len() / 2]).unwrap();
+    exits(
+        &args,
+        1,
+        &["state of its row φ = 0.12 cannot be read", "truncated"],
+    );
+}
+
+/// An ensemble whose members go past the validity limit: the empty rows are read back by
+/// the resume (members complete), the merge and the analysis; `final.json` is the last
+/// state reached, with that step's outcome.
+#[test]
+fn family6_empty_rows_pass_through_resume_merge_and_analysis() {
+    let d = Scratch::new("stale-ensemble");
+    let ens = |extra: &[&str], out: &Path| {
+        let mut a = vec![
+            "ensemble",
+            "--members",
+            "2",
+            "--n",
+            "30",
+            "--seed",
+            "1",
+            "--from",
+            "0.12",
+            "--to",
+            "0.08",
+            "--step",
+            "0.01",
+            "-o",
+        ];
+        a.push(s(out));
+        a.extend_from_slice(extra);
+        exits(&a, 0, &[]);
+    };
+    let (a0, a1) = (d.path("a0"), d.path("a1"));
+    ens(&["--shard", "0/2"], &a0);
+    ens(&["--shard", "1/2"], &a1);
+    let csv = read(&a0.join("member_0/sweep.csv"));
+    assert!(csv.contains(",false,400,,,,,,,,"), "{csv}");
+    let fin: serde_json::Value =
+        serde_json::from_str(&read(&a0.join("member_0/final.json"))).unwrap();
+    assert_eq!(fin["converged"], true, "{fin}");
+    assert!((fin["phi"].as_f64().unwrap() - 0.11).abs() < 1e-12, "{fin}");
+    ens(&["--shard", "0/2"], &a0);
+    let skipped = read(&a0.join("member_0/sweep.csv"));
+    assert_eq!(skipped, csv, "a complete member is not redone");
+    let merged = d.path("merged");
+    exits(&["merge", s(&a0), s(&a1), "-o", s(&merged)], 0, &[]);
+    let members = read(&merged.join("members.csv"));
+    assert_eq!(
+        members.matches(",false,400,,,,,,,,,").count(),
+        6,
+        "{members}"
+    );
+    exits(
+        &["analyse", s(&merged), "-o", s(&d.path("an"))],
+        0,
+        &["2 members"],
+    );
+}

@@ -674,6 +674,31 @@ fn rows_table<'py>(
     let real =
         |f: fn(&study::SweepRow) -> f64| PyArray1::from_vec(py, rows.iter().map(f).collect());
     let count = |f: fn(&study::SweepRow) -> usize| int_array(py, rows.iter().map(f));
+    // The measured columns of a step that reached no state are empty in sweep.csv: NaN
+    // here, so a count column is float wherever such a row is present (as pandas reads the
+    // CSV).
+    let measured = |f: fn(&study::RowState) -> f64| {
+        PyArray1::from_vec(
+            py,
+            rows.iter()
+                .map(|r| r.state.as_ref().map_or(f64::NAN, f))
+                .collect(),
+        )
+        .into_any()
+    };
+    let measured_count = |f: fn(&study::RowState) -> usize| {
+        if rows.iter().all(|r| r.state.is_some()) {
+            int_array(py, rows.iter().filter_map(|r| r.state.as_ref()).map(f))
+        } else {
+            PyArray1::from_vec(
+                py,
+                rows.iter()
+                    .map(|r| r.state.as_ref().map_or(f64::NAN, |s| f(s) as f64))
+                    .collect(),
+            )
+            .into_any()
+        }
+    };
     for name in study::SWEEP_COLUMNS {
         let column = match name {
             "phi" => real(|r| r.phi).into_any(),
@@ -681,16 +706,16 @@ fn rows_table<'py>(
                 PyArray1::from_vec(py, rows.iter().map(|r| r.converged).collect()).into_any()
             }
             "iterations" => count(|r| r.iterations),
-            "max_net_force" => real(|r| r.max_net_force).into_any(),
-            "energy_per_bubble" => real(|r| r.energy_per_bubble).into_any(),
-            "z" => real(|r| r.z).into_any(),
-            "z_nonrattler" => real(|r| r.z_nonrattler).into_any(),
-            "contacts" => count(|r| r.contacts),
-            "added" => count(|r| r.added),
-            "removed" => count(|r| r.removed),
+            "max_net_force" => measured(|s| s.max_net_force),
+            "energy_per_bubble" => measured(|s| s.energy_per_bubble),
+            "z" => measured(|s| s.z),
+            "z_nonrattler" => measured(|s| s.z_nonrattler),
+            "contacts" => measured_count(|s| s.contacts),
+            "added" => measured_count(|s| s.added),
+            "removed" => measured_count(|s| s.removed),
             "wall_s" => real(|r| r.wall_s.unwrap_or(f64::NAN)).into_any(),
-            "z_isostatic" => real(|r| r.z_isostatic).into_any(),
-            "n_rattlers" => count(|r| r.n_rattlers),
+            "z_isostatic" => measured(|s| s.z_isostatic),
+            "n_rattlers" => measured_count(|s| s.n_rattlers),
             "stop" => str_array(py, rows.iter().map(|r| r.stop.clone()))?,
             "reason" => str_array(py, rows.iter().map(|r| r.reason.clone()))?,
             other => {

@@ -353,7 +353,7 @@ pub fn run_member(
         |_, _| Ok(()),
     )?;
     let steps = sweep_steps(&mut foam, &st.phis, &params, &out, &mut counter, |s, f| {
-        if st.snapshot_phi.is_some_and(|p| (p - s.phi).abs() < 1e-9) {
+        if s.reached.is_some() && st.snapshot_phi.is_some_and(|p| (p - s.phi).abs() < 1e-9) {
             let rec = StateRecord::new(
                 f,
                 Some(&s.report),
@@ -365,10 +365,15 @@ pub fn run_member(
         }
         Ok(())
     })?;
-    let last = steps.last().expect("a sweep grid has at least one φ");
+    // The foam is the last state reached; its report is that of the step that reached it.
+    let reached = compress
+        .iter()
+        .chain(&steps)
+        .rev()
+        .find(|s| s.reached.is_some());
     let rec = StateRecord::new(
         &foam,
-        Some(&last.report),
+        reached.map(|s| &s.report),
         &params,
         Some(seed),
         Some(command),
@@ -406,8 +411,9 @@ pub fn run_member(
 
 /// The sweep rows of member k in `dir` if it is complete for `st`: member.json records
 /// these settings (`settings` is [`EnsembleSettings::to_value`]) and this member's seed,
-/// sweep.csv has the sweep columns and one row per φ of the grid (in order), and final.json
-/// and the snapshot state exist. None otherwise (the member is redone).
+/// sweep.csv has the sweep columns and one row per φ of the grid (in order), final.json
+/// exists and so does the snapshot state if its step reached one. None otherwise (the
+/// member is redone).
 pub fn complete_member_rows(
     dir: &Path,
     k: usize,
@@ -426,11 +432,6 @@ pub fn complete_member_rows(
     if !mdir.join("final.json").is_file() {
         return None;
     }
-    if let Some(p) = st.snapshot_phi {
-        if !mdir.join(state_name(p)).is_file() {
-            return None;
-        }
-    }
     let path = mdir.join("sweep.csv");
     let t = read_csv(&path).ok()?;
     let fits = t.header == SWEEP_COLUMNS
@@ -443,10 +444,21 @@ pub fn complete_member_rows(
         return None;
     }
     let what = path.display().to_string();
-    t.rows
+    let rows: Vec<SweepRow> = t
+        .rows
         .iter()
         .map(|r| SweepRow::parse(r, &what).ok())
-        .collect()
+        .collect::<Option<_>>()?;
+    // The snapshot exists when its step reached a state.
+    if let Some(p) = st.snapshot_phi {
+        let reached = rows
+            .iter()
+            .any(|r| (r.phi - p).abs() < 1e-9 && r.state.is_some());
+        if reached && !mdir.join(state_name(p)).is_file() {
+            return None;
+        }
+    }
+    Some(rows)
 }
 
 /// Whether member k in `dir` is complete for these settings (see [`complete_member_rows`]).

@@ -42,7 +42,7 @@ pub use ensemble::{
     EnsembleSummary, MemberOutcome, Shard,
 };
 pub use report::{write_analysis, AnalysisOutcome, AnalysisSettings};
-pub use rows::{Step, SweepRow, SWEEP_COLUMNS};
+pub use rows::{Reached, RowState, Step, SweepRow, SWEEP_COLUMNS};
 pub use stop::{Stop, StopCause};
 pub use sweep::{
     phi_grid, run_sweep, Invocation, SweepObserver, SweepSpec, SweepStart, SweepSummary,

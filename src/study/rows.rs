@@ -49,19 +49,28 @@ pub struct Step {
     pub phi: f64,
     /// The solver's report.
     pub report: SolveReport,
-    /// ε of eq. (18) per bubble of the relaxed foam.
-    pub energy: f64,
-    /// Z, Z without rattlers, Z_c and the contact count of the relaxed foam.
-    pub coord: Coordination,
+    /// ε and Z of the state the relaxation reached; None when it reached none
+    /// ([`SolveReport::kept_start`]: the overlaps at this φ could not be solved, so the foam
+    /// holds no state of this φ and nothing of it is measured).
+    pub reached: Option<Reached>,
     /// Bubbles in the foam.
     pub n_bubbles: usize,
     /// Wall time of the step (s).
     pub wall_s: f64,
 }
 
+/// What is measured of a state a step reached.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reached {
+    /// ε of eq. (18) per bubble.
+    pub energy: f64,
+    /// Z, Z without rattlers, Z_c and the contact count.
+    pub coord: Coordination,
+}
+
 impl Step {
     /// Set φ (affine rescaling at fixed radii), relax with `observe` seeing every iteration
-    /// (its [`Control::Stop`] interrupts the relaxation), measure.
+    /// (its [`Control::Stop`] interrupts the relaxation), measure the state reached.
     pub fn run(
         foam: &mut Foam,
         phi: f64,
@@ -74,10 +83,13 @@ impl Step {
         })?;
         let report = solver::relax_observed(foam, params, observe);
         let wall_s = t.elapsed().as_secs_f64();
-        Ok(Self {
-            phi,
+        let reached = (!report.kept_start).then(|| Reached {
             energy: analysis::energy_per_bubble(foam),
             coord: analysis::coordination(foam),
+        });
+        Ok(Self {
+            phi,
+            reached,
             n_bubbles: foam.len(),
             report,
             wall_s,
@@ -87,21 +99,22 @@ impl Step {
     /// The step's row of `sweep.csv`.
     pub fn row(&self) -> SweepRow {
         let r = &self.report;
-        let c = &self.coord;
         SweepRow {
             phi: self.phi,
             converged: r.converged,
             iterations: r.iterations,
-            max_net_force: r.max_net_force,
-            energy_per_bubble: self.energy,
-            z: c.z,
-            z_nonrattler: c.z_nonrattler,
-            contacts: c.contacts,
-            added: r.contacts_added,
-            removed: r.contacts_removed,
+            state: self.reached.map(|m| RowState {
+                max_net_force: r.max_net_force,
+                energy_per_bubble: m.energy,
+                z: m.coord.z,
+                z_nonrattler: m.coord.z_nonrattler,
+                contacts: m.coord.contacts,
+                added: r.contacts_added,
+                removed: r.contacts_removed,
+                z_isostatic: m.coord.z_isostatic,
+                n_rattlers: self.n_bubbles - m.coord.nonrattlers,
+            }),
             wall_s: Some(self.wall_s),
-            z_isostatic: c.z_isostatic,
-            n_rattlers: self.n_bubbles - c.nonrattlers,
             stop: r.stop.code().to_string(),
             reason: if r.converged {
                 String::new()
@@ -114,15 +127,32 @@ impl Step {
 
 /// One row of a sweep table ([`SWEEP_COLUMNS`]), typed. Every number is written as the
 /// shortest text that reads back to the same value ([`fmt_real`]; `wall_s` to 4
-/// decimals), so a row read back and written again is the same bytes.
+/// decimals), so a row read back and written again is the same bytes. A step that reached
+/// no state has no [`RowState`]: its nine measured cells are written empty.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepRow {
     /// Liquid fraction φ of the step.
     pub phi: f64,
     /// Whether every equilibrium condition held.
     pub converged: bool,
-    /// Iterations of the relaxation.
+    /// Iterations of the relaxation (overlap-separating steps included).
     pub iterations: usize,
+    /// What was measured of the state the step reached; None when it reached none (its
+    /// relaxation could not solve a single iterate at this φ: [`SolveReport::kept_start`]).
+    /// Always present in a converged row.
+    pub state: Option<RowState>,
+    /// Wall time of the step (s); None where unknown (a merged ensemble without
+    /// `wall_times.csv`).
+    pub wall_s: Option<f64>,
+    /// The stop reason's code (`converged`, `max_iterations`, ...).
+    pub stop: String,
+    /// The stop reason in words when not converged (empty when converged).
+    pub reason: String,
+}
+
+/// The measured columns of a [`SweepRow`]: all of the state the step reached.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RowState {
     /// Largest net force |eq. 13| at the end (γ).
     pub max_net_force: f64,
     /// ε of eq. (18) per bubble.
@@ -137,18 +167,15 @@ pub struct SweepRow {
     pub added: usize,
     /// Contacts removed during the relaxation.
     pub removed: usize,
-    /// Wall time of the step (s); None where unknown (a merged ensemble without
-    /// `wall_times.csv`).
-    pub wall_s: Option<f64>,
     /// Z_c = 4 (1 − 1/N') of the non-rattlers.
     pub z_isostatic: f64,
     /// Bubbles with fewer than 3 contacts once the other rattlers are removed.
     pub n_rattlers: usize,
-    /// The stop reason's code (`converged`, `max_iterations`, ...).
-    pub stop: String,
-    /// The stop reason in words when not converged (empty when converged).
-    pub reason: String,
 }
+
+/// Where the measured cells sit among the [`deterministic_columns`]: `max_net_force` to
+/// `removed`, then `z_isostatic` and `n_rattlers`.
+const MEASURED_FIELDS: [usize; 9] = [3, 4, 5, 6, 7, 8, 9, 10, 11];
 
 impl SweepRow {
     /// The fields in [`SWEEP_COLUMNS`] order.
@@ -160,22 +187,29 @@ impl SweepRow {
 
     /// The fields in [`deterministic_columns`] order (without `wall_s`).
     pub fn deterministic_fields(&self) -> Vec<String> {
-        vec![
+        let measured = match &self.state {
+            Some(s) => vec![
+                fmt_real(s.max_net_force),
+                fmt_real(s.energy_per_bubble),
+                fmt_real(s.z),
+                fmt_real(s.z_nonrattler),
+                s.contacts.to_string(),
+                s.added.to_string(),
+                s.removed.to_string(),
+                fmt_real(s.z_isostatic),
+                s.n_rattlers.to_string(),
+            ],
+            None => vec![String::new(); MEASURED_FIELDS.len()],
+        };
+        let mut f = vec![
             fmt_real(self.phi),
             self.converged.to_string(),
             self.iterations.to_string(),
-            fmt_real(self.max_net_force),
-            fmt_real(self.energy_per_bubble),
-            fmt_real(self.z),
-            fmt_real(self.z_nonrattler),
-            self.contacts.to_string(),
-            self.added.to_string(),
-            self.removed.to_string(),
-            fmt_real(self.z_isostatic),
-            self.n_rattlers.to_string(),
-            self.stop.clone(),
-            self.reason.clone(),
-        ]
+        ];
+        f.extend(measured);
+        f.push(self.stop.clone());
+        f.push(self.reason.clone());
+        f
     }
 
     /// `wall_s` as written: 4 decimals, empty when unknown.
@@ -199,7 +233,9 @@ impl SweepRow {
         Ok(row)
     }
 
-    /// A row from fields in [`deterministic_columns`] order (`wall_s` unknown).
+    /// A row from fields in [`deterministic_columns`] order (`wall_s` unknown). The
+    /// measured cells are all filled or all empty (a step that reached no state), and a
+    /// converged row has them filled.
     pub fn parse_deterministic(fields: &[String], what: &str) -> Result<Self, StudyError> {
         if fields.len() != SWEEP_COLUMNS.len() - 1 {
             return Err(StudyError::Invalid(format!(
@@ -219,33 +255,60 @@ impl SweepRow {
                 )))
             }
         };
+        let empty = MEASURED_FIELDS
+            .iter()
+            .filter(|&&k| fields[k].is_empty())
+            .count();
+        let state = match empty {
+            0 => Some(RowState {
+                max_net_force: real(3)?,
+                energy_per_bubble: real(4)?,
+                z: real(5)?,
+                z_nonrattler: real(6)?,
+                contacts: count(7)?,
+                added: count(8)?,
+                removed: count(9)?,
+                z_isostatic: real(10)?,
+                n_rattlers: count(11)?,
+            }),
+            n if n == MEASURED_FIELDS.len() && !converged => None,
+            n if n == MEASURED_FIELDS.len() => {
+                return Err(StudyError::Invalid(format!(
+                    "{what}: a converged row (φ = {}) has empty cells from max_net_force to \
+                     n_rattlers",
+                    fields[0]
+                )))
+            }
+            _ => {
+                return Err(StudyError::Invalid(format!(
+                    "{what}: the row of φ = {} has some of its cells from max_net_force to \
+                     n_rattlers empty and not all (all are empty only for a step that \
+                     reached no state)",
+                    fields[0]
+                )))
+            }
+        };
         Ok(Self {
             phi: real(0)?,
             converged,
             iterations: count(2)?,
-            max_net_force: real(3)?,
-            energy_per_bubble: real(4)?,
-            z: real(5)?,
-            z_nonrattler: real(6)?,
-            contacts: count(7)?,
-            added: count(8)?,
-            removed: count(9)?,
+            state,
             wall_s: None,
-            z_isostatic: real(10)?,
-            n_rattlers: count(11)?,
             stop: fields[12].clone(),
             reason: fields[13].clone(),
         })
     }
 
-    /// The row as the analysis needs it.
+    /// The row as the analysis needs it. A row without a state is never converged, and the
+    /// analysis reads the values of converged rows only: they are NaN there.
     pub fn point(&self) -> SweepPoint {
+        let s = self.state;
         SweepPoint {
             phi: self.phi,
             converged: self.converged,
-            energy_per_bubble: self.energy_per_bubble,
-            z_nonrattler: self.z_nonrattler,
-            z_isostatic: self.z_isostatic,
+            energy_per_bubble: s.map_or(f64::NAN, |s| s.energy_per_bubble),
+            z_nonrattler: s.map_or(f64::NAN, |s| s.z_nonrattler),
+            z_isostatic: s.map_or(f64::NAN, |s| s.z_isostatic),
         }
     }
 }
@@ -281,16 +344,18 @@ mod tests {
             phi: 0.12,
             converged: false,
             iterations: 20_000,
-            max_net_force: 3.0e-5,
-            energy_per_bubble: 1.234_567_890_123e-7,
-            z: 4.02,
-            z_nonrattler: 4.3,
-            contacts: 201,
-            added: 3,
-            removed: 1,
+            state: Some(RowState {
+                max_net_force: 3.0e-5,
+                energy_per_bubble: 1.234_567_890_123e-7,
+                z: 4.02,
+                z_nonrattler: 4.3,
+                contacts: 201,
+                added: 3,
+                removed: 1,
+                z_isostatic: 3.95,
+                n_rattlers: 7,
+            }),
             wall_s: Some(0.123_456),
-            z_isostatic: 3.95,
-            n_rattlers: 7,
             stop: "max_iterations".into(),
             reason: "20000 iterations, \"capped\", not converged".into(),
         };
@@ -310,5 +375,45 @@ mod tests {
         bad[1] = "yes".into();
         assert!(SweepRow::parse(&bad, "t").is_err());
         assert!(SweepRow::parse(&fields[1..], "t").is_err());
+    }
+
+    /// A step that reached no state: its measured cells are empty, they read back as no
+    /// state, and a row with only some of them empty, or a converged row without them, is
+    /// refused.
+    #[test]
+    fn a_row_without_a_state_has_empty_measured_cells() {
+        let row = SweepRow {
+            phi: 0.09,
+            converged: false,
+            iterations: 400,
+            state: None,
+            wall_s: Some(0.02),
+            stop: "validity_exceeded".into(),
+            reason: "Morse-Witten validity exceeded".into(),
+        };
+        let fields = row.fields();
+        let line = crate::io::csv_row(&fields);
+        assert_eq!(
+            line.trim_end(),
+            "0.09,false,400,,,,,,,,0.0200,,,validity_exceeded,Morse-Witten validity exceeded"
+        );
+        let back = SweepRow::parse(&fields, "t").unwrap();
+        assert_eq!(
+            back,
+            SweepRow {
+                wall_s: Some(0.02),
+                ..row.clone()
+            }
+        );
+        let p = back.point();
+        assert!(!p.converged && p.energy_per_bubble.is_nan());
+        let mut partial = fields.clone();
+        partial[4] = "0.001".into();
+        let e = SweepRow::parse(&partial, "t").unwrap_err().to_string();
+        assert!(e.contains("some of its cells"), "{e}");
+        let mut converged = fields;
+        converged[1] = "true".into();
+        let e = SweepRow::parse(&converged, "t").unwrap_err().to_string();
+        assert!(e.contains("a converged row"), "{e}");
     }
 }

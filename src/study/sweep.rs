@@ -76,15 +76,17 @@ pub struct StepOutput<'a> {
     pub stop: Option<&'a Stop>,
 }
 
-/// Relax `foam` at every φ of `phis` in turn: each step starts from the previous
-/// equilibrium. After every step the state is written to `states_dir/state_<phi>.json` when
+/// Relax `foam` at every φ of `phis` in turn: each step starts from the last state reached.
+/// After every step the state is written to `states_dir/state_<phi>.json` when
 /// `out.states_dir` is given (and the sweep goes on from the state as written, so that a
 /// sweep resumed from that file computes exactly what this one computes next), then the
 /// whole table (`out.done_rows` and the new rows) is rewritten (atomically) to `out.csv`
-/// when given: a row in the table means its step and state are finished. `observer` sees
-/// every iteration and then the step; then `on_step` is called with the step and the
-/// relaxed foam (its error ends the sweep). When `out.stop` fires the sweep returns
-/// [`StudyError::Stopped`].
+/// when given: a row in the table means its step and state are finished. A step that
+/// reaches no state ([`Step::reached`] None) writes no state file, its row has empty
+/// measured cells, and `foam` goes back to the state the step started from, so the next
+/// step starts from there. `observer` sees every iteration and then the step; then
+/// `on_step` is called with the step and the foam (its error ends the sweep). When
+/// `out.stop` fires the sweep returns [`StudyError::Stopped`].
 pub fn sweep_steps(
     foam: &mut Foam,
     phis: &[f64],
@@ -103,6 +105,9 @@ pub fn sweep_steps(
         if let Some(cause) = stopped() {
             return Err(StudyError::Stopped(cause));
         }
+        // A step that reaches no state leaves nothing of its φ: the sweep goes on from the
+        // state it started from.
+        let before = foam.clone();
         let step = Step::run(foam, phi, params, &mut |p| {
             observer.iteration(phi, p);
             if stopped().is_some() {
@@ -115,7 +120,9 @@ pub fn sweep_steps(
             let cause = stopped().expect("only a stop interrupts");
             return Err(StudyError::Stopped(cause));
         }
-        if let Some(dir) = out.states_dir {
+        if step.reached.is_none() {
+            *foam = before;
+        } else if let Some(dir) = out.states_dir {
             let rec = StateRecord::new(
                 foam,
                 Some(&step.report),
@@ -248,7 +255,8 @@ pub fn sweep_settings(
 pub struct SweepResume {
     /// The rows of `sweep.csv` of the finished steps (the first `done_rows.len()` of the grid).
     pub done_rows: Vec<SweepRow>,
-    /// The state of the last finished step (None: nothing finished, start from the input).
+    /// The state of the last finished step that reached one (None: none did, start from
+    /// the input).
     pub last_state: Option<PathBuf>,
     /// The command the states of the first run recorded (kept, so that every state of the
     /// sweep records the same command).
@@ -334,20 +342,37 @@ pub fn sweep_resume_point(
         .iter()
         .map(|r| SweepRow::parse(r, &what))
         .collect::<Result<Vec<_>, _>>()?;
-    let last_state = match done_rows.len() {
-        0 => None,
-        k => {
-            let p = dir.join(state_name(phis[k - 1]));
-            if !p.is_file() {
-                return Err(misfit(format!(
-                    "its last row (φ = {}) has no state file {}",
-                    fmt_real(phis[k - 1]),
-                    p.display()
-                )));
-            }
-            Some(p)
+    // Every finished step's state must be there and whole: the sweep goes on from the last
+    // one, and a damaged one would leave the directory's results incomplete unnoticed.
+    let mut last_state = None;
+    for (row, &phi) in done_rows.iter().zip(phis) {
+        if row.state.is_none() {
+            continue;
         }
-    };
+        let p = dir.join(state_name(phi));
+        if !p.is_file() {
+            return Err(misfit(format!(
+                "the row of φ = {} has no state file {}",
+                fmt_real(phi),
+                p.display()
+            )));
+        }
+        let (_, rec) = io::read_state_record(&p).map_err(|e| {
+            misfit(format!(
+                "the state of its row φ = {} cannot be read ({e})",
+                fmt_real(phi)
+            ))
+        })?;
+        if rec.converged != Some(row.converged) {
+            return Err(misfit(format!(
+                "{} says converged = {:?} but its row says {}",
+                p.display(),
+                rec.converged,
+                row.converged
+            )));
+        }
+        last_state = Some(p);
+    }
     Ok(SweepResume {
         done_rows,
         last_state,

@@ -74,16 +74,16 @@ pub fn progress_line(step: &Step) -> String {
     } else {
         format!("NOT converged ({})", r.stop.code())
     };
-    if r.kept_start {
+    let Some(m) = &step.reached else {
         return format!(
             "φ = {:.4}  {status}  no state could be solved ({} overlap-separating steps), \
-             the start is kept  {:.2} s",
+             the start is kept: nothing is measured or written at this φ  {:.2} s",
             step.phi, r.iterations, step.wall_s
         );
-    }
+    };
     format!(
         "φ = {:.4}  {status}  iterations {}  ε = {:.4e}  Z = {:.3}  max net force {:.2e}  {:.2} s",
-        step.phi, r.iterations, step.energy, step.coord.z, r.max_net_force, step.wall_s
+        step.phi, r.iterations, m.energy, m.coord.z, r.max_net_force, step.wall_s
     )
 }
 
@@ -229,13 +229,16 @@ impl SweepObserver for SweepMessages<'_> {
     fn start(&mut self, b: &SweepBegin) {
         log!("{}", self.header);
         print_warnings(b.warnings);
-        if let Some(state) = b.resume_from {
+        if b.done > 0 {
             log!(
                 "sweep: resuming: {} of {} steps already finished in {}; going on from {}",
                 b.done,
                 b.total,
                 self.dir.display(),
-                state.display()
+                b.resume_from
+                    .map_or("the input (no finished step reached a state)".into(), |p| {
+                        p.display().to_string()
+                    })
             );
         }
     }
@@ -297,11 +300,20 @@ pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
     let total = summary.total;
     let finished = summary.finished();
     if let Some(cause) = summary.stopped {
-        let last = match finished {
-            0 => "no step is finished yet".to_string(),
-            k => format!(
+        let rows = summary.rows();
+        let last = match (finished, rows.iter().rposition(|r| r.state.is_some())) {
+            (0, _) => "no step is finished yet".to_string(),
+            (k, Some(j)) if j + 1 == k => format!(
                 "sweep.csv and the states up to {} are complete",
-                state_name(spec.phis[k - 1])
+                state_name(spec.phis[j])
+            ),
+            (k, reached) => format!(
+                "sweep.csv is complete up to φ = {}, {}",
+                spec.phis[k - 1],
+                reached.map_or("no step reached a state".to_string(), |j| format!(
+                    "the last state reached is {}",
+                    state_name(spec.phis[j])
+                ))
             ),
         };
         return Err(CliError::Stopped {
