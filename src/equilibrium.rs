@@ -76,6 +76,15 @@ pub struct Worst {
 }
 
 impl Worst {
+    /// Where the worst residual is, as words: "contact 6" (or "bubble 6"), or "an unknown
+    /// contact" when no entry had a comparable residual (a NaN).
+    fn place(&self, what: &str) -> String {
+        match self.at {
+            Some(k) => format!("{what} {k}"),
+            None => format!("an unknown {what}"),
+        }
+    }
+
     fn offer(&mut self, value: Real, at: usize) {
         if value > self.value || value.is_nan() {
             self.value = value;
@@ -115,22 +124,26 @@ impl EquilibriumCheck {
     pub fn failure(&self, tol: &Tolerances) -> Option<String> {
         if exceeds(self.eq10.value, tol.deformation) {
             return Some(format!(
-                "eq. (10) residual {:.3e} at contact {:?} exceeds {:.1e}",
-                self.eq10.value, self.eq10.at, tol.deformation
+                "eq. (10) residual {:.3e} at {} exceeds {:.1e}",
+                self.eq10.value,
+                self.eq10.place("contact"),
+                tol.deformation
             ));
         }
         if exceeds(self.eq11.value, tol.deformation) {
             return Some(format!(
-                "eq. (11) residual {:.3e} at contact {:?} exceeds {:.1e}",
-                self.eq11.value, self.eq11.at, tol.deformation
+                "eq. (11) residual {:.3e} at {} exceeds {:.1e}",
+                self.eq11.value,
+                self.eq11.place("contact"),
+                tol.deformation
             ));
         }
         let limit = tol.net_force_limit(self.mean_force);
         if exceeds(self.net_force.value, limit) {
             return Some(format!(
-                "net force {:.3e} on bubble {:?} exceeds {:.1e} (min of {:.1e} γ and {:.1e} × mean force {:.3e})",
+                "net force {:.3e} on {} exceeds {:.1e} (min of {:.1e} γ and {:.1e} × mean force {:.3e})",
                 self.net_force.value,
-                self.net_force.at,
+                self.net_force.place("bubble"),
                 limit,
                 tol.net_force,
                 tol.relative_net_force,
@@ -139,8 +152,9 @@ impl EquilibriumCheck {
         }
         if exceeds(self.negative_force.value, tol.negative_force) {
             return Some(format!(
-                "negative force {:.3e} at contact {:?}",
-                -self.negative_force.value, self.negative_force.at
+                "negative force {:.3e} at {}",
+                -self.negative_force.value,
+                self.negative_force.place("contact")
             ));
         }
         if let Some(o) = self.overlap {
@@ -259,4 +273,51 @@ fn worst_overlap(foam: &Foam) -> Option<Overlap> {
         }
     }
     worst.filter(|w| w.value > 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The failed condition names its contact or bubble by number ("contact 6"), never as
+    /// `Some(6)`.
+    #[test]
+    fn a_failed_condition_names_its_contact_in_words() {
+        let ok = Worst {
+            value: 0.0,
+            at: None,
+        };
+        let mut check = EquilibriumCheck {
+            eq10: Worst {
+                value: 1.0,
+                at: Some(6),
+            },
+            eq11: ok,
+            net_force: ok,
+            mean_force: 1.0,
+            negative_force: ok,
+            overlap: None,
+        };
+        let tol = Tolerances::default();
+        let text = check.failure(&tol).unwrap();
+        assert!(text.contains("at contact 6 exceeds"), "{text}");
+        check.eq10 = ok;
+        check.net_force = Worst {
+            value: 1.0,
+            at: Some(3),
+        };
+        let text = check.failure(&tol).unwrap();
+        assert!(
+            text.starts_with("net force 1.000e0 on bubble 3 exceeds"),
+            "{text}"
+        );
+        check.net_force = ok;
+        check.negative_force = Worst {
+            value: 1.0,
+            at: None,
+        };
+        let text = check.failure(&tol).unwrap();
+        assert!(text.contains("at an unknown contact"), "{text}");
+        assert!(!text.contains("None"), "{text}");
+    }
 }

@@ -43,6 +43,20 @@ pub enum FoamError {
         /// The shorter box side.
         side: Real,
     },
+    /// A box whose area Lx·Ly overflows (sides beyond ~1e154 R0): its liquid fraction is 1
+    /// to double precision, and scaling it to another would make the centres coincide.
+    #[error(
+        "the box {} × {} is too large to set a liquid fraction: its area Lx·Ly overflows \
+         (the disks cover 0 of it to double precision); give a box of sides below 1e150",
+        crate::io::number(*.lx),
+        crate::io::number(*.ly)
+    )]
+    AreaOverflow {
+        /// Box side along x.
+        lx: Real,
+        /// Box side along y.
+        ly: Real,
+    },
     /// A liquid fraction outside (0, 1).
     #[error("liquid fraction {0} is outside (0, 1)")]
     BadLiquidFraction(Real),
@@ -131,6 +145,12 @@ impl Foam {
     pub fn set_liquid_fraction(&mut self, phi: Real) -> Result<(), FoamError> {
         if !(phi > 0.0 && phi < 1.0) {
             return Err(FoamError::BadLiquidFraction(phi));
+        }
+        if !self.bx.area().is_finite() {
+            return Err(FoamError::AreaOverflow {
+                lx: self.bx.lx(),
+                ly: self.bx.ly(),
+            });
         }
         let area = self.bubbles.disk_area() / (1.0 - phi);
         let s = (area / self.bx.area()).sqrt();

@@ -95,6 +95,7 @@ pub fn sweep_steps(
     observer: &mut dyn SweepObserver,
     mut on_step: impl FnMut(&Step, &Foam) -> Result<(), StudyError>,
 ) -> Result<Vec<Step>, StudyError> {
+    check_reachable(foam, phis)?;
     let mut table = CsvTable::new(&SWEEP_COLUMNS);
     for r in &out.done_rows {
         table.push(&r.fields());
@@ -143,6 +144,28 @@ pub fn sweep_steps(
         steps.push(step);
     }
     Ok(steps)
+}
+
+/// Every φ of `phis` can be set on `foam` (its box rescaled at fixed radii, as each step
+/// does): a grid that leaves the foam's reach (a bubble diameter reaching half the box) is
+/// refused before any step, naming the first φ out of reach.
+pub fn check_reachable(foam: &Foam, phis: &[f64]) -> Result<(), StudyError> {
+    let mut probe = Foam::new(*foam.periodic_box(), foam.bubbles().clone())
+        .map_err(|e| StudyError::Invalid(e.to_string()))?;
+    for &phi in phis {
+        probe.set_liquid_fraction(phi).map_err(|e| {
+            StudyError::Invalid(format!("cannot set the liquid fraction to {phi}: {e}"))
+        })?;
+    }
+    Ok(())
+}
+
+/// A step that cannot be set up (φ out of reach) names the input.
+fn in_input(e: StudyError, input: &str) -> StudyError {
+    match e {
+        StudyError::Invalid(s) => StudyError::Invalid(format!("{input}: {s}")),
+        e => e,
+    }
 }
 
 /// The schema of `sweep.json`.
@@ -345,14 +368,19 @@ pub fn sweep_resume_point(
     // Every finished step's state must be there and whole: the sweep goes on from the last
     // one, and a damaged one would leave the directory's results incomplete unnoticed.
     let mut last_state = None;
-    for (row, &phi) in done_rows.iter().zip(phis) {
+    for (k, (row, &phi)) in done_rows.iter().zip(phis).enumerate() {
         if row.state.is_none() {
             continue;
         }
         let p = dir.join(state_name(phi));
         if !p.is_file() {
+            let which = if k + 1 == done_rows.len() {
+                "its last row"
+            } else {
+                "its row"
+            };
             return Err(misfit(format!(
-                "the row of φ = {} has no state file {}",
+                "{which} (φ = {}) has no state file {}",
                 fmt_real(phi),
                 p.display()
             )));
@@ -466,6 +494,7 @@ pub fn run_sweep(
 ) -> Result<SweepSummary, StudyError> {
     let phis = &spec.phis;
     let params = &spec.params;
+    check_reachable(&start.foam, phis).map_err(|e| in_input(e, &start.input))?;
     create_dir(dir)?;
     let mut settings = sweep_settings(&start, phis, params, &spec.invocation);
     let resume = sweep_resume_point(dir, &settings, phis)?;
@@ -516,9 +545,7 @@ pub fn run_sweep(
     let stopped = match result {
         Ok(_) => None,
         Err(StudyError::Stopped(cause)) => Some(cause),
-        // A step that cannot be set up (φ out of reach) names the input.
-        Err(StudyError::Invalid(s)) => return Err(StudyError::Invalid(format!("{input}: {s}"))),
-        Err(e) => return Err(e),
+        Err(e) => return Err(in_input(e, &input)),
     };
     let summary = SweepSummary {
         total: phis.len(),

@@ -190,10 +190,22 @@ impl Command {
             }
             Command::Sweep(a) => {
                 check_step(a.from, a.to, a.step)?;
+                let phis = mwfoam::study::phi_grid(a.from, a.to, a.step).map_err(text)?;
+                mwfoam::study::sweep::check_state_names(&phis, a.step).map_err(text)?;
                 check_input_outside(&a.input.input, &a.output)?;
             }
             Command::Ensemble(a) => {
                 check_step(a.from, a.to, a.step)?;
+                mwfoam::study::EnsembleSettings::new(&crate::ensemble::request_from_args(a))
+                    .map_err(text)?;
+                if let Some(s) = a.shard.filter(|s| a.analyse && s.count > 1) {
+                    return Err(format!(
+                        "--analyse with --shard {}/{}: a shard is not the whole ensemble; run \
+                         `mwfoam merge` on all the shards instead (it analyses the joined \
+                         ensemble)",
+                        s.index, s.count
+                    ));
+                }
                 a.analysis.check()?;
             }
             Command::Merge(a) => a.analysis.check()?,
@@ -202,6 +214,11 @@ impl Command {
         }
         Ok(())
     }
+}
+
+/// A library error as the sentence [`Command::check`] reports.
+fn text(e: mwfoam::study::StudyError) -> String {
+    e.to_string()
 }
 
 /// A sweep from `from` to `to` (different) needs a step no longer than the range: a longer
@@ -457,11 +474,14 @@ Writes into DIR (created if needed), each file atomically:
   sweep.csv            one row per step: phi, converged, iterations, max_net_force,
                        energy_per_bubble, z, z_nonrattler, contacts, added, removed, wall_s,
                        then z_isostatic, n_rattlers, stop, reason (rewritten after every
-                       step, so it is always complete on disk)
-  state_<phi>.json     the JSON state of every step (phi with 4 decimals)
+                       step, so it is always complete on disk); the measured cells are
+                       empty for a step that reached no state
+  state_<phi>.json     the JSON state of every step that reached one (phi with 4 decimals)
   sweep.json           the settings, input fingerprint, seed and command line of the run
 Progress: one line per step on stderr, and every 15 s within a long step. A step that does not converge is recorded (converged =
-false, stop, reason) and the sweep goes on from the state it reached. Every step starts
+false, stop, reason) and the sweep goes on from the state it reached; a step that reached no
+state (past the validity limit) writes none and the next step starts from the last state
+reached (docs/formats.md, sweep.csv). Every step starts
 from the state exactly as written in its state_<phi>.json.
 
 Interrupting and resuming: on SIGINT (Ctrl-C), SIGTERM or at --max-walltime the relaxation

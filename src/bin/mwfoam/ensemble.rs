@@ -275,15 +275,8 @@ pub fn run_members(
 }
 
 pub fn run(a: &EnsembleArgs) -> Result<(), CliError> {
+    // Checked on the command line already (`Command::check`), with the shard and analysis.
     let st = EnsembleSettings::new(&request_from_args(a))?;
-    if a.analyse && a.shard.is_some_and(|s| s.count > 1) {
-        return Err(CliError::Input(format!(
-            "--analyse with --shard {}/{}: a shard is not the whole ensemble; run `mwfoam merge` \
-             on all the shards instead (it analyses the joined ensemble)",
-            a.shard.unwrap().index,
-            a.shard.unwrap().count
-        )));
-    }
     let stop = Stop::install(a.stop.max_walltime)?;
     let summary = run_members(&st, a.shard, a.solve.threads, &a.output, &stop)?;
     log!("ensemble: {}", summary_line(&summary));
