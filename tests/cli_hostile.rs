@@ -919,9 +919,152 @@ fn family6_empty_rows_pass_through_resume_merge_and_analysis() {
         6,
         "{members}"
     );
+    let an = d.path("an");
+    exits(&["analyse", s(&merged), "-o", s(&an)], 0, &["2 members"]);
+    // The report's caveat names the foams' own size (family 9).
+    let md = read(&an.join("analysis.md"));
+    assert!(md.contains("these have 30 bubbles"), "{md}");
+}
+
+/// Every option of `sweep` and `ensemble` is checked before any work: a grid whose state
+/// names collide and `--analyse` with a shard exit 2 before the output directory is made;
+/// a grid that leaves the foam's reach is refused before the first step (no state, no
+/// directory left behind).
+#[test]
+fn family5_sweep_and_ensemble_options_are_checked_before_any_work() {
+    let d = Scratch::new("options-first");
+    let st = start(&d);
+    let out = d.path("out");
     exits(
-        &["analyse", s(&merged), "-o", s(&d.path("an"))],
-        0,
-        &["2 members"],
+        &[
+            "sweep",
+            s(&st),
+            "--from",
+            "0.2",
+            "--to",
+            "0.19",
+            "--step",
+            "0.00001",
+            "-o",
+            s(&out),
+        ],
+        2,
+        &["--step 0.00001 is below 1e-4"],
     );
+    exits(
+        &[
+            "ensemble",
+            "--members",
+            "2",
+            "--n",
+            "30",
+            "--analyse",
+            "--shard",
+            "0/2",
+            "-o",
+            s(&out),
+        ],
+        2,
+        &["--analyse with --shard 0/2", "mwfoam merge"],
+    );
+    // Three bubbles (radii 1, 1, 1.2): at φ = 0.7 and 0.6 the square box (side 6, 5.2) has
+    // room, at 0.5 its side 4.65 is below twice the largest diameter.
+    let three = d.file("three.txt", "1 1 1\n5 5 1\n9 9 1.2\n");
+    exits(
+        &[
+            "sweep",
+            s(&three),
+            "--box",
+            "10",
+            "10",
+            "--from",
+            "0.7",
+            "--to",
+            "0.3",
+            "--step",
+            "0.1",
+            "-o",
+            s(&out),
+        ],
+        1,
+        &["cannot set the liquid fraction to 0.5", "below half of it"],
+    );
+    assert!(!out.exists(), "a refused run leaves no directory");
+}
+
+/// A box whose area overflows (1e308 × 1e308) is named as such, not as "the shorter box
+/// side is 0".
+#[test]
+fn family9_a_box_whose_area_overflows_is_named() {
+    let d = Scratch::new("huge-box");
+    let three = d.file("three.txt", "1 1 1\n5 5 1\n9 9 1.2\n");
+    let err = exits(
+        &[
+            "relax",
+            s(&three),
+            "--box",
+            "1e308",
+            "1e308",
+            "--phi",
+            "0.7",
+            "-o",
+            s(&d.path("x.json")),
+        ],
+        1,
+        &["the box 1e308 × 1e308 is too large", "area Lx·Ly overflows"],
+    );
+    assert!(!err.contains("side is 0"), "{err}");
+}
+
+/// `--max-iterations 0` does no iteration at all: the overlap-separating steps a start
+/// needs count against the cap (they reported 5 iterations at φ = 0.14 of this foam).
+#[test]
+fn family9_max_iterations_0_does_no_iteration() {
+    let d = Scratch::new("zero-iterations");
+    let st = d.path("s.xyz");
+    exits(
+        &[
+            "generate",
+            "--n",
+            "100",
+            "--polydispersity",
+            "0.2",
+            "--phi",
+            "0.18",
+            "--seed",
+            "1",
+            "-o",
+            s(&st),
+        ],
+        0,
+        &[],
+    );
+    let out = d.path("sw");
+    exits(
+        &[
+            "sweep",
+            s(&st),
+            "--from",
+            "0.15",
+            "--to",
+            "0.14",
+            "--step",
+            "0.005",
+            "--max-iterations",
+            "0",
+            "-o",
+            s(&out),
+        ],
+        0,
+        &["0 of 3 steps converged"],
+    );
+    let rows = table(&read(&out.join("sweep.csv")));
+    assert_eq!(rows.len(), 4);
+    for r in &rows[1..] {
+        assert_eq!(
+            (r[2].as_str(), r[13].as_str()),
+            ("0", "iteration_cap"),
+            "{r:?}"
+        );
+    }
 }

@@ -251,17 +251,19 @@ const SEPARATION_STEPS: usize = 400;
 
 /// A start beyond the validity limit (typically a large affine compression step): push
 /// overlapping undeformed disks apart, c_i −= ¼ (R_i + R_j − d) n_ij, until the force solve
-/// succeeds, then let FIRE take over. Counted as iterations. A state whose overlaps cannot
-/// be relieved this way (a symmetric lattice) stays unsolvable and is reported as such.
+/// succeeds, then let FIRE take over. Counted as iterations, so at most `cap` of them. A
+/// state whose overlaps cannot be relieved this way (a symmetric lattice) stays unsolvable
+/// and is reported as such.
 fn separate_overlaps(
     state: &mut ForceState,
     pos: &mut [Vec2],
     start: &ContactStore,
     outcome: &mut SchemeOutcome,
+    cap: usize,
 ) -> Option<ContactStore> {
     let n = pos.len();
     let mut push = vec![Vec2::ZERO; n];
-    for step in 0..SEPARATION_STEPS {
+    for step in 0..SEPARATION_STEPS.min(cap) {
         state.list.update(&state.bx, pos, &state.radii, 0.0);
         push.fill(Vec2::ZERO);
         for p in state.list.pairs() {
@@ -413,10 +415,23 @@ pub(crate) fn relax(
     let start = initial_forces(foam);
     let mut cand = match state.evaluate(&pos, &start) {
         Ok(c) => c,
-        Err(failed) => match separate_overlaps(&mut state, &mut pos, &start, &mut outcome) {
+        Err(failed) => match separate_overlaps(
+            &mut state,
+            &mut pos,
+            &start,
+            &mut outcome,
+            params.max_iterations,
+        ) {
             Some(c) => c,
             None => {
-                outcome.stop = stop_from_failure(&failed.0, failed.1);
+                // The separation ran into the iteration cap before it ran out of steps.
+                outcome.stop = if outcome.iterations >= params.max_iterations
+                    && params.max_iterations < SEPARATION_STEPS
+                {
+                    StopReason::IterationCap
+                } else {
+                    stop_from_failure(&failed.0, failed.1)
+                };
                 outcome.kept_start = true;
                 return (outcome, state.work);
             }

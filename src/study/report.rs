@@ -670,10 +670,10 @@ fn report(data: &EnsembleData, o: &AnalysisOutcome, packing: Option<jamming::Sta
         let _ = writeln!(
             s,
             "- **Noise:** this is a small ensemble ({} members; the paper averaged 1000). φc of \
-             single 100-bubble foams scatters by several 0.001, and the exponents move by more \
-             than their standard errors when the fit range changes. Compare with the paper only \
-             loosely.",
-            o.members
+             single foams scatters from member to member (by several 0.001 for 100-bubble \
+             foams; these have {} bubbles), and the exponents move by more than their standard \
+             errors when the fit range changes. Compare with the paper only loosely.",
+            o.members, st.n_bubbles
         );
     }
     let _ = writeln!(
