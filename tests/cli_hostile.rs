@@ -50,6 +50,22 @@ fn start(dir: &Scratch) -> std::path::PathBuf {
     p
 }
 
+/// `sweep INPUT --from A --to B --step S -o OUT`, the grid given as [A, B, S].
+fn sweep_args<'a>(input: &'a Path, grid: [&'a str; 3], out: &'a Path) -> Vec<&'a str> {
+    vec![
+        "sweep",
+        s(input),
+        "--from",
+        grid[0],
+        "--to",
+        grid[1],
+        "--step",
+        grid[2],
+        "-o",
+        s(out),
+    ]
+}
+
 /// Spawn with stderr a pipe that is closed at once (its reader gone: every write is EPIPE).
 fn run_with_closed_stderr(args: &[&str]) -> std::process::ExitStatus {
     let mut child = Command::new(BIN)
@@ -69,18 +85,7 @@ fn family1_a_closed_stderr_pipe_neither_crashes_nor_stops_sweep_relax_or_ensembl
     let d = Scratch::new("epipe");
     let st = start(&d);
     let out = d.path("sweep");
-    let status = run_with_closed_stderr(&[
-        "sweep",
-        s(&st),
-        "--from",
-        "0.2",
-        "--to",
-        "0.15",
-        "--step",
-        "0.01",
-        "-o",
-        s(&out),
-    ]);
+    let status = run_with_closed_stderr(&sweep_args(&st, ["0.2", "0.15", "0.01"], &out));
     assert!(status.success(), "{status}");
     assert_eq!(read(&out.join("sweep.csv")).lines().count(), 1 + 6);
     let relaxed = d.path("r.json");
@@ -403,18 +408,7 @@ fn family8_a_second_run_into_a_locked_directory_is_refused_naming_the_holder() {
         .unwrap();
     lock.lock().unwrap();
     fs::write(out.join(".mwfoam.lock"), "pid 4242: mwfoam sweep holder\n").unwrap();
-    let args = [
-        "sweep",
-        s(&st),
-        "--from",
-        "0.2",
-        "--to",
-        "0.19",
-        "--step",
-        "0.01",
-        "-o",
-        s(&out),
-    ];
+    let args = sweep_args(&st, ["0.2", "0.19", "0.01"], &out);
     exits(
         &args,
         1,
@@ -582,18 +576,7 @@ fn family9_flags_that_contradict_each_other_exit_2_before_any_work() {
     let st = start(&d);
     let out = d.path("sweep");
     exits(
-        &[
-            "sweep",
-            s(&st),
-            "--from",
-            "0.18",
-            "--to",
-            "0.17",
-            "--step",
-            "0.5",
-            "-o",
-            s(&out),
-        ],
+        &sweep_args(&st, ["0.18", "0.17", "0.5"], &out),
         2,
         &["--step 0.5 is longer than the range", "at most 0.01"],
     );
@@ -612,37 +595,11 @@ fn family9_flags_that_contradict_each_other_exit_2_before_any_work() {
         2,
         &["--fit-min 0.02 is not below --fit-max 0.01"],
     );
-    exits(
-        &[
-            "sweep",
-            s(&st),
-            "--from",
-            "0.2",
-            "--to",
-            "0.19",
-            "--step",
-            "0.01",
-            "-o",
-            s(&out),
-        ],
-        0,
-        &[],
-    );
+    exits(&sweep_args(&st, ["0.2", "0.19", "0.01"], &out), 0, &[]);
     let own = out.join("state_0.1900.json");
     let before = read(&own);
     exits(
-        &[
-            "sweep",
-            s(&own),
-            "--from",
-            "0.19",
-            "--to",
-            "0.18",
-            "--step",
-            "0.01",
-            "-o",
-            s(&out),
-        ],
+        &sweep_args(&own, ["0.19", "0.18", "0.01"], &out),
         2,
         &["is a file this sweep writes into -o"],
     );
@@ -800,18 +757,7 @@ fn family6_a_step_that_reaches_no_state_has_an_empty_row_and_no_state_file() {
     let d = Scratch::new("stale-rows");
     let st = start(&d);
     let out = d.path("sweep");
-    let args = [
-        "sweep",
-        s(&st),
-        "--from",
-        "0.14",
-        "--to",
-        "0.08",
-        "--step",
-        "0.01",
-        "-o",
-        s(&out),
-    ];
+    let args = sweep_args(&st, ["0.14", "0.08", "0.01"], &out);
     let log = exits(&args, 0, &["4 of 7 steps converged"]);
     assert!(
         log.contains("φ = 0.1000  NOT converged (validity_exceeded)  no state could be solved"),
@@ -936,18 +882,7 @@ fn family5_sweep_and_ensemble_options_are_checked_before_any_work() {
     let st = start(&d);
     let out = d.path("out");
     exits(
-        &[
-            "sweep",
-            s(&st),
-            "--from",
-            "0.2",
-            "--to",
-            "0.19",
-            "--step",
-            "0.00001",
-            "-o",
-            s(&out),
-        ],
+        &sweep_args(&st, ["0.2", "0.19", "0.00001"], &out),
         2,
         &["--step 0.00001 is below 1e-4"],
     );
@@ -1067,4 +1002,65 @@ fn family9_max_iterations_0_does_no_iteration() {
             "{r:?}"
         );
     }
+}
+
+/// The commands a message suggests work when pasted: the route through φ = 0.14 that
+/// `relax` advises for a packed start beyond the validity limit (seed 2 of 200 bubbles at
+/// 0.12, as in `tests/cli.rs`) is run as printed, in the scratch directory.
+#[test]
+fn family9_the_suggested_route_through_0_14_runs_as_printed() {
+    let d = Scratch::new("pasted");
+    let packed = d.path("packed.xyz");
+    exits(
+        &[
+            "generate",
+            "--n",
+            "200",
+            "--polydispersity",
+            "0.2",
+            "--phi",
+            "0.12",
+            "--packed",
+            "--seed",
+            "2",
+            "-o",
+            s(&packed),
+        ],
+        0,
+        &[],
+    );
+    let log = exits(
+        &[
+            "relax",
+            s(&packed),
+            "--phi",
+            "0.12",
+            "-o",
+            s(&d.path("r.json")),
+        ],
+        0,
+        &["Make the foam at 0.14"],
+    );
+    let commands: Vec<&str> = log
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .filter(|c| c.starts_with("mwfoam "))
+        .collect();
+    assert_eq!(commands.len(), 3, "{log}");
+    assert!(
+        commands[0].contains("--n 200 --polydispersity 0.2 --seed 2"),
+        "{log}"
+    );
+    let dir = d.path("");
+    for c in commands {
+        let args: Vec<&str> = c.split_whitespace().skip(1).collect();
+        let o = Command::new(BIN)
+            .args(&args)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{c}: {}", stderr(&o));
+    }
+    assert!(d.path("sweep/sweep.csv").is_file());
 }

@@ -165,7 +165,8 @@ def sweep(
 ) -> _Table:
     """Sweep φ as ``mwfoam sweep`` does, into the directory ``out`` (sweep.json, sweep.csv,
     state_<phi>.json; resumed by the same call, also after an ``mwfoam sweep``). Returns the
-    table of every finished step in the columns of sweep.csv. On ``stop`` the finished steps
+    table of every finished step in the columns of sweep.csv (NaN in the measured columns of
+    a step that reached no state). On ``stop`` the finished steps
     are returned; on Ctrl-C ``KeyboardInterrupt`` carries them as ``.table``."""
 
 def ensemble(

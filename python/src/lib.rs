@@ -748,7 +748,8 @@ fn with_table(py: Python<'_>, e: PyErr, table: &Bound<'_, PyDict>) -> PyResult<P
 ///
 /// Returns the table of every finished step (before and now) as a dict of numpy arrays in
 /// the columns of sweep.csv (`pandas.DataFrame(table)` takes it). A step that does not
-/// converge is a row, not an exception. When `stop` fires, the steps finished so far are
+/// converge is a row, not an exception; a step that reached no state (past the validity
+/// limit) has NaN in its measured columns and no state file. When `stop` fires, the steps finished so far are
 /// returned (the step in progress is abandoned, a rerun redoes it); on Ctrl-C the
 /// `KeyboardInterrupt` propagates with that table as its attribute `table`.
 #[pyfunction]

@@ -136,13 +136,14 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
             message: format!(
                 "relax stopped after {} iterations at φ = {} (max net force {:.3e} γ){via}; \
                  the state reached is in {} (converged = false, stop = interrupted); `mwfoam \
-                 relax {} --phi {} -o …` continues from it",
+                 relax {} --phi {} -o {}` continues from it",
                 r.iterations,
                 walk.phi,
                 r.max_net_force,
                 a.output.display(),
                 a.output.display(),
-                a.phi
+                a.phi,
+                a.output.display()
             ),
         });
     }
@@ -195,13 +196,19 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
                 walk.phi
             );
         } else if a.phi <= PACKED_HINT_PHI - 0.01 + 1e-9 {
+            // The generate command for a foam like this one: its size, its polydispersity
+            // and, when the input records it, its seed.
+            let seed = seed.map_or(String::new(), |s| format!(" --seed {s}"));
             log!(
                 "relax: the start's own overlaps at φ = {} are beyond what eq. (10) allows (as \
                  for some `generate --packed` starts below φ = 0.13). Make the foam at \
-                 {PACKED_HINT_PHI} and step down: `mwfoam generate … --phi {PACKED_HINT_PHI} \
-                 --packed -o start.xyz`, `mwfoam relax start.xyz --phi {PACKED_HINT_PHI} -o \
-                 s.json`, `mwfoam sweep s.json --from {:.2} --to {} --step 0.01 -o DIR`",
+                 {PACKED_HINT_PHI} and step down: `mwfoam generate --n {} --polydispersity {}{seed} \
+                 --phi {PACKED_HINT_PHI} --packed -o start.xyz`, `mwfoam relax start.xyz --phi \
+                 {PACKED_HINT_PHI} -o s.json`, `mwfoam sweep s.json --from {:.2} --to {} --step \
+                 0.01 -o sweep`",
                 a.phi,
+                foam.len(),
+                crate::util::round_text((foam.bubbles().polydispersity_cv() * 1e4).round() / 1e4),
                 PACKED_HINT_PHI - 0.01,
                 a.phi
             );
