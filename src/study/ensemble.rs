@@ -15,7 +15,9 @@ use super::files::{create_dir, different_settings, first_difference, read_csv, r
 use super::files::{write_generated, write_json};
 use super::rows::{Step, SweepRow, SWEEP_COLUMNS};
 use super::sweep::SweepObserver;
-use super::sweep::{check_state_names, phi_grid, state_name, sweep_steps, StepOutput};
+use super::sweep::{
+    check_reachable, check_state_names, phi_grid, state_name, sweep_steps, StepOutput,
+};
 use super::{Stop, StopCause, StudyError};
 use crate::generate::random_unjammed;
 use crate::io::{self, fmt_real, CsvTable, ParamsRecord, StateRecord};
@@ -343,6 +345,8 @@ pub fn run_member(
         stop: Some(stop),
         ..StepOutput::default()
     };
+    // The whole grid is checked before the compression does any work.
+    check_reachable(&foam, &st.phis)?;
     let mut counter = MemberSteps { observer, k };
     let compress = sweep_steps(
         &mut foam,
