@@ -50,6 +50,22 @@ fn start(dir: &Scratch) -> std::path::PathBuf {
     p
 }
 
+/// `sweep INPUT --from A --to B --step S -o OUT`, the grid given as [A, B, S].
+fn sweep_args<'a>(input: &'a Path, grid: [&'a str; 3], out: &'a Path) -> Vec<&'a str> {
+    vec![
+        "sweep",
+        s(input),
+        "--from",
+        grid[0],
+        "--to",
+        grid[1],
+        "--step",
+        grid[2],
+        "-o",
+        s(out),
+    ]
+}
+
 /// Spawn with stderr a pipe that is closed at once (its reader gone: every write is EPIPE).
 fn run_with_closed_stderr(args: &[&str]) -> std::process::ExitStatus {
     let mut child = Command::new(BIN)
@@ -69,18 +85,7 @@ fn family1_a_closed_stderr_pipe_neither_crashes_nor_stops_sweep_relax_or_ensembl
     let d = Scratch::new("epipe");
     let st = start(&d);
     let out = d.path("sweep");
-    let status = run_with_closed_stderr(&[
-        "sweep",
-        s(&st),
-        "--from",
-        "0.2",
-        "--to",
-        "0.15",
-        "--step",
-        "0.01",
-        "-o",
-        s(&out),
-    ]);
+    let status = run_with_closed_stderr(&sweep_args(&st, ["0.2", "0.15", "0.01"], &out));
     assert!(status.success(), "{status}");
     assert_eq!(read(&out.join("sweep.csv")).lines().count(), 1 + 6);
     let relaxed = d.path("r.json");
@@ -403,18 +408,7 @@ fn family8_a_second_run_into_a_locked_directory_is_refused_naming_the_holder() {
         .unwrap();
     lock.lock().unwrap();
     fs::write(out.join(".mwfoam.lock"), "pid 4242: mwfoam sweep holder\n").unwrap();
-    let args = [
-        "sweep",
-        s(&st),
-        "--from",
-        "0.2",
-        "--to",
-        "0.19",
-        "--step",
-        "0.01",
-        "-o",
-        s(&out),
-    ];
+    let args = sweep_args(&st, ["0.2", "0.19", "0.01"], &out);
     exits(
         &args,
         1,
@@ -582,18 +576,7 @@ fn family9_flags_that_contradict_each_other_exit_2_before_any_work() {
     let st = start(&d);
     let out = d.path("sweep");
     exits(
-        &[
-            "sweep",
-            s(&st),
-            "--from",
-            "0.18",
-            "--to",
-            "0.17",
-            "--step",
-            "0.5",
-            "-o",
-            s(&out),
-        ],
+        &sweep_args(&st, ["0.18", "0.17", "0.5"], &out),
         2,
         &["--step 0.5 is longer than the range", "at most 0.01"],
     );
@@ -612,37 +595,11 @@ fn family9_flags_that_contradict_each_other_exit_2_before_any_work() {
         2,
         &["--fit-min 0.02 is not below --fit-max 0.01"],
     );
-    exits(
-        &[
-            "sweep",
-            s(&st),
-            "--from",
-            "0.2",
-            "--to",
-            "0.19",
-            "--step",
-            "0.01",
-            "-o",
-            s(&out),
-        ],
-        0,
-        &[],
-    );
+    exits(&sweep_args(&st, ["0.2", "0.19", "0.01"], &out), 0, &[]);
     let own = out.join("state_0.1900.json");
     let before = read(&own);
     exits(
-        &[
-            "sweep",
-            s(&own),
-            "--from",
-            "0.19",
-            "--to",
-            "0.18",
-            "--step",
-            "0.01",
-            "-o",
-            s(&out),
-        ],
+        &sweep_args(&own, ["0.19", "0.18", "0.01"], &out),
         2,
         &["is a file this sweep writes into -o"],
     );
@@ -780,4 +737,330 @@ fn family4_a_first_sigterm_stops_a_large_relaxation_within_about_a_second() {
     assert_eq!(o.status.code(), Some(143), "{}", stderr(&o));
     assert!(took < Duration::from_secs(2), "{took:?}");
     assert!(read(&out).contains("\"stop\": \"interrupted\""));
+}
+
+/// The rows of a sweep table, split (no field of these tables holds a quoted comma before
+/// the reason, the last column).
+fn table(csv: &str) -> Vec<Vec<String>> {
+    csv.lines()
+        .map(|l| l.splitn(15, ',').map(str::to_string).collect())
+        .collect()
+}
+
+/// 30 bubbles swept past the validity limit (0.14 → 0.08 by 0.01): the steps from φ = 0.1 on
+/// reach no state. Their rows leave every measured cell empty (never the last converged
+/// step's ε, Z and net force), no state file is written for them, the next step starts from
+/// the last state reached, a resume from such a row goes on from that state to the same
+/// rows, and a damaged state file of a finished step is noticed on resume.
+#[test]
+fn family6_a_step_that_reaches_no_state_has_an_empty_row_and_no_state_file() {
+    let d = Scratch::new("stale-rows");
+    let st = start(&d);
+    let out = d.path("sweep");
+    let args = sweep_args(&st, ["0.14", "0.08", "0.01"], &out);
+    let log = exits(&args, 0, &["4 of 7 steps converged"]);
+    assert!(
+        log.contains("φ = 0.1000  NOT converged (validity_exceeded)  no state could be solved"),
+        "{log}"
+    );
+    let csv = read(&out.join("sweep.csv"));
+    let rows = table(&csv);
+    assert_eq!(rows.len(), 8, "{csv}");
+    for r in &rows[1..5] {
+        assert_eq!(r[1], "true", "{r:?}");
+        assert!(
+            r[3..10].iter().chain(&r[11..13]).all(|c| !c.is_empty()),
+            "{r:?}"
+        );
+    }
+    for r in &rows[5..] {
+        assert_eq!(r[1], "false", "{r:?}");
+        assert_eq!(r[13], "validity_exceeded", "{r:?}");
+        // max_net_force … removed, z_isostatic, n_rattlers: empty; wall_s is measured.
+        assert!(
+            r[3..10].iter().chain(&r[11..13]).all(String::is_empty),
+            "{r:?}"
+        );
+        assert!(!r[10].is_empty(), "{r:?}");
+    }
+    for phi in ["0.1400", "0.1300", "0.1200", "0.1100"] {
+        assert!(out.join(format!("state_{phi}.json")).is_file(), "{phi}");
+    }
+    for phi in ["0.1000", "0.0900", "0.0800"] {
+        assert!(!out.join(format!("state_{phi}.json")).exists(), "{phi}");
+    }
+    // Resume after the first empty row: from the state of 0.11, to the same rows.
+    let head: Vec<&str> = csv.lines().take(6).collect();
+    fs::write(out.join("sweep.csv"), head.join("\n") + "\n").unwrap();
+    exits(
+        &args,
+        0,
+        &[
+            "resuming: 5 of 7 steps already finished",
+            "going on from",
+            "state_0.1100.json",
+        ],
+    );
+    let again = read(&out.join("sweep.csv"));
+    assert_eq!(
+        common::without_wall(&again),
+        common::without_wall(&csv),
+        "{again}"
+    );
+    // A truncated state of a finished step is noticed before any work.
+    let mid = out.join("state_0.1200.json");
+    let text = read(&mid);
+    fs::write(&mid, &text[..text.len() / 2]).unwrap();
+    exits(
+        &args,
+        1,
+        &["state of its row φ = 0.12 cannot be read", "truncated"],
+    );
+}
+
+/// An ensemble whose members go past the validity limit: the empty rows are read back by
+/// the resume (members complete), the merge and the analysis; `final.json` is the last
+/// state reached, with that step's outcome.
+#[test]
+fn family6_empty_rows_pass_through_resume_merge_and_analysis() {
+    let d = Scratch::new("stale-ensemble");
+    let ens = |extra: &[&str], out: &Path| {
+        let mut a = vec![
+            "ensemble",
+            "--members",
+            "2",
+            "--n",
+            "30",
+            "--seed",
+            "1",
+            "--from",
+            "0.12",
+            "--to",
+            "0.08",
+            "--step",
+            "0.01",
+            "-o",
+        ];
+        a.push(s(out));
+        a.extend_from_slice(extra);
+        exits(&a, 0, &[]);
+    };
+    let (a0, a1) = (d.path("a0"), d.path("a1"));
+    ens(&["--shard", "0/2"], &a0);
+    ens(&["--shard", "1/2"], &a1);
+    let csv = read(&a0.join("member_0/sweep.csv"));
+    assert!(csv.contains(",false,400,,,,,,,,"), "{csv}");
+    let fin: serde_json::Value =
+        serde_json::from_str(&read(&a0.join("member_0/final.json"))).unwrap();
+    assert_eq!(fin["converged"], true, "{fin}");
+    assert!((fin["phi"].as_f64().unwrap() - 0.11).abs() < 1e-12, "{fin}");
+    ens(&["--shard", "0/2"], &a0);
+    let skipped = read(&a0.join("member_0/sweep.csv"));
+    assert_eq!(skipped, csv, "a complete member is not redone");
+    let merged = d.path("merged");
+    exits(&["merge", s(&a0), s(&a1), "-o", s(&merged)], 0, &[]);
+    let members = read(&merged.join("members.csv"));
+    assert_eq!(
+        members.matches(",false,400,,,,,,,,,").count(),
+        6,
+        "{members}"
+    );
+    let an = d.path("an");
+    exits(&["analyse", s(&merged), "-o", s(&an)], 0, &["2 members"]);
+    // The report's caveat names the foams' own size (family 9).
+    let md = read(&an.join("analysis.md"));
+    assert!(md.contains("these have 30 bubbles"), "{md}");
+}
+
+/// Every option of `sweep` and `ensemble` is checked before any work: a grid whose state
+/// names collide and `--analyse` with a shard exit 2 before the output directory is made;
+/// a grid that leaves the foam's reach is refused before the first step (no state, no
+/// directory left behind).
+#[test]
+fn family5_sweep_and_ensemble_options_are_checked_before_any_work() {
+    let d = Scratch::new("options-first");
+    let st = start(&d);
+    let out = d.path("out");
+    exits(
+        &sweep_args(&st, ["0.2", "0.19", "0.00001"], &out),
+        2,
+        &["--step 0.00001 is below 1e-4"],
+    );
+    exits(
+        &[
+            "ensemble",
+            "--members",
+            "2",
+            "--n",
+            "30",
+            "--analyse",
+            "--shard",
+            "0/2",
+            "-o",
+            s(&out),
+        ],
+        2,
+        &["--analyse with --shard 0/2", "mwfoam merge"],
+    );
+    // Three bubbles (radii 1, 1, 1.2): at φ = 0.7 and 0.6 the square box (side 6, 5.2) has
+    // room, at 0.5 its side 4.65 is below twice the largest diameter.
+    let three = d.file("three.txt", "1 1 1\n5 5 1\n9 9 1.2\n");
+    exits(
+        &[
+            "sweep",
+            s(&three),
+            "--box",
+            "10",
+            "10",
+            "--from",
+            "0.7",
+            "--to",
+            "0.3",
+            "--step",
+            "0.1",
+            "-o",
+            s(&out),
+        ],
+        1,
+        &["cannot set the liquid fraction to 0.5", "below half of it"],
+    );
+    assert!(!out.exists(), "a refused run leaves no directory");
+}
+
+/// A box whose area overflows (1e308 × 1e308) is named as such, not as "the shorter box
+/// side is 0".
+#[test]
+fn family9_a_box_whose_area_overflows_is_named() {
+    let d = Scratch::new("huge-box");
+    let three = d.file("three.txt", "1 1 1\n5 5 1\n9 9 1.2\n");
+    let err = exits(
+        &[
+            "relax",
+            s(&three),
+            "--box",
+            "1e308",
+            "1e308",
+            "--phi",
+            "0.7",
+            "-o",
+            s(&d.path("x.json")),
+        ],
+        1,
+        &["the box 1e308 × 1e308 is too large", "area Lx·Ly overflows"],
+    );
+    assert!(!err.contains("side is 0"), "{err}");
+}
+
+/// `--max-iterations 0` does no iteration at all: the overlap-separating steps a start
+/// needs count against the cap (they reported 5 iterations at φ = 0.14 of this foam).
+#[test]
+fn family9_max_iterations_0_does_no_iteration() {
+    let d = Scratch::new("zero-iterations");
+    let st = d.path("s.xyz");
+    exits(
+        &[
+            "generate",
+            "--n",
+            "100",
+            "--polydispersity",
+            "0.2",
+            "--phi",
+            "0.18",
+            "--seed",
+            "1",
+            "-o",
+            s(&st),
+        ],
+        0,
+        &[],
+    );
+    let out = d.path("sw");
+    exits(
+        &[
+            "sweep",
+            s(&st),
+            "--from",
+            "0.15",
+            "--to",
+            "0.14",
+            "--step",
+            "0.005",
+            "--max-iterations",
+            "0",
+            "-o",
+            s(&out),
+        ],
+        0,
+        &["0 of 3 steps converged"],
+    );
+    let rows = table(&read(&out.join("sweep.csv")));
+    assert_eq!(rows.len(), 4);
+    for r in &rows[1..] {
+        assert_eq!(
+            (r[2].as_str(), r[13].as_str()),
+            ("0", "iteration_cap"),
+            "{r:?}"
+        );
+    }
+}
+
+/// The commands a message suggests work when pasted: the route through φ = 0.14 that
+/// `relax` advises for a packed start beyond the validity limit (seed 2 of 200 bubbles at
+/// 0.12, as in `tests/cli.rs`) is run as printed, in the scratch directory.
+#[test]
+fn family9_the_suggested_route_through_0_14_runs_as_printed() {
+    let d = Scratch::new("pasted");
+    let packed = d.path("packed.xyz");
+    exits(
+        &[
+            "generate",
+            "--n",
+            "200",
+            "--polydispersity",
+            "0.2",
+            "--phi",
+            "0.12",
+            "--packed",
+            "--seed",
+            "2",
+            "-o",
+            s(&packed),
+        ],
+        0,
+        &[],
+    );
+    let log = exits(
+        &[
+            "relax",
+            s(&packed),
+            "--phi",
+            "0.12",
+            "-o",
+            s(&d.path("r.json")),
+        ],
+        0,
+        &["Make the foam at 0.14"],
+    );
+    let commands: Vec<&str> = log
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .filter(|c| c.starts_with("mwfoam "))
+        .collect();
+    assert_eq!(commands.len(), 3, "{log}");
+    assert!(
+        commands[0].contains("--n 200 --polydispersity 0.2 --seed 2"),
+        "{log}"
+    );
+    let dir = d.path("");
+    for c in commands {
+        let args: Vec<&str> = c.split_whitespace().skip(1).collect();
+        let o = Command::new(BIN)
+            .args(&args)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{c}: {}", stderr(&o));
+    }
+    assert!(d.path("sweep/sweep.csv").is_file());
 }
