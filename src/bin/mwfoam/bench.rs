@@ -10,8 +10,8 @@
 //!   the analytic Morse–Witten force (docs/physics.md, Reference 2), at tolerances 1e-2 to
 //!   1e-8 γ, for each scheme.
 //! - `packed`: disordered foams (CV 0.2, seed 1) packed at φ = 0.14 by `generate --packed`
-//!   and relaxed there (N = 100, 1000; 10⁴ in the full suite); the fire scheme at every
-//!   tolerance for N = 1000, each scheme at 1e-4 γ.
+//!   and relaxed there (N = 100, 1000; 10⁴ in the full suite; 10⁵, fire at 1e-4 γ only,
+//!   with `--large`); the fire scheme at every tolerance for N = 1000, each scheme at 1e-4 γ.
 //! - `sweep`: a 100-bubble foam from 0.18 to 0.12 by 0.001 (61 relaxations), the paper's
 //!   protocol.
 //!
@@ -174,14 +174,21 @@ fn hexagonal_cases(only: &Only, out: &mut Vec<Record>) -> Result<(), CliError> {
     Ok(())
 }
 
-fn packed_cases(full: bool, only: &Only, out: &mut Vec<Record>) -> Result<(), CliError> {
-    let sizes: &[usize] = if full {
-        &[100, 1000, 10_000]
-    } else {
-        &[100, 1000]
-    };
-    for &n in sizes {
-        let mut cases: Vec<(Scheme, f64)> = vec![(Scheme::Fire, 1e-4), (Scheme::Newton, 1e-4)];
+fn packed_cases(a: &BenchArgs, only: &Only, out: &mut Vec<Record>) -> Result<(), CliError> {
+    let full = a.full;
+    let mut sizes = vec![100, 1000];
+    if full {
+        sizes.push(10_000);
+    }
+    if a.large {
+        sizes.push(100_000);
+    }
+    for n in sizes {
+        let mut cases: Vec<(Scheme, f64)> = vec![(Scheme::Fire, 1e-4)];
+        if n < 100_000 {
+            // Newton's sparse LU at 10⁵ bubbles needs gigabytes: fire only there.
+            cases.push((Scheme::Newton, 1e-4));
+        }
         if n == 1000 {
             cases.extend([1e-2, 1e-6, 1e-8].map(|t| (Scheme::Fire, t)));
         }
@@ -301,13 +308,18 @@ fn commit() -> String {
 pub fn run(a: &BenchArgs) -> Result<(), CliError> {
     ensure_dir(&a.output)?;
     let pool = thread_pool(a.threads)?;
-    let suite = if a.full { "full" } else { "quick" };
+    let suite = match (a.full, a.large) {
+        (true, true) => "full and large",
+        (true, false) => "full",
+        (false, true) => "quick and large",
+        (false, false) => "quick",
+    };
     let only = Only(a.only.clone());
     let t = Instant::now();
     let mut records = Vec::new();
     pool.install(|| -> Result<(), CliError> {
         hexagonal_cases(&only, &mut records)?;
-        packed_cases(a.full, &only, &mut records)?;
+        packed_cases(a, &only, &mut records)?;
         sweep_case(&only, &mut records)
     })?;
     if records.is_empty() {

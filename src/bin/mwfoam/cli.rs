@@ -978,12 +978,17 @@ the paper's scheme at N = 1000 (several minutes). A signal ends it at once (no f
 Example:
   mwfoam bench -o bench
   mwfoam bench --full --threads 1 -o bench-full
+  mwfoam bench --large --only packed/100000/ -o bench-large
   mwfoam bench --only hexagonal/ -o bench-hexagonal"
 )]
 pub struct BenchArgs {
     /// The full suite (adds 10⁴-bubble relaxations and the paper's scheme at N = 1000).
     #[arg(long)]
     pub full: bool,
+    /// Add the 10⁵-bubble jammed relaxation (fire, 1e-4 γ, from the packed start): a long
+    /// run, about half an hour on 2 cores.
+    #[arg(long)]
+    pub large: bool,
     /// Only the cases whose name contains TEXT (e.g. `hexagonal/fire`, `packed/1000/`).
     #[arg(long, value_name = "TEXT")]
     pub only: Option<String>,
