@@ -998,7 +998,13 @@ fn hexagonal<'py>(
             }
             "stop" => str_array(py, steps.iter().map(|r| r.stop.code().to_string()))?,
             "iterations" => int_array(py, steps.iter().map(|r| r.iterations)),
-            "contacts" => int_array(py, steps.iter().map(|r| r.contacts)),
+            "contacts" => {
+                if steps.iter().all(|r| r.contacts.is_some()) {
+                    int_array(py, steps.iter().filter_map(|r| r.contacts))
+                } else {
+                    real(&|r| r.contacts.map(|c| c as f64))
+                }
+            }
             "force" => real(&|r| r.force),
             "force_spread" => real(&|r| r.force_spread),
             "energy_per_bubble" => real(&|r| r.energy_per_bubble),

@@ -122,8 +122,9 @@ pub struct HexagonalRow {
     pub stop: StopReason,
     /// Iterations of the relaxation.
     pub iterations: usize,
-    /// Contacts of the lattice's network when the relaxation stopped.
-    pub contacts: usize,
+    /// Contacts of the lattice's network when the relaxation stopped; None when it reached
+    /// no state at this Δφ (the overlaps could not be solved).
+    pub contacts: Option<usize>,
     /// Mean contact force of the equilibrium (γ); None when the step did not converge.
     pub force: Option<f64>,
     /// Largest − smallest contact force of the equilibrium (γ; 0 in an exact lattice);
@@ -175,10 +176,10 @@ impl HexagonalRow {
             converged,
             stop: step.report.stop.clone(),
             iterations: step.report.iterations,
-            contacts: step.coord.contacts,
+            contacts: step.reached.map(|r| r.coord.contacts),
             force,
             force_spread,
-            energy_per_bubble: converged.then_some(step.energy),
+            energy_per_bubble: step.reached.filter(|_| converged).map(|r| r.energy),
             force_analytic: finite(hexagonal_force(dphi)),
             energy_morse_witten: finite(hexagonal_energy(dphi)),
             energy_princen: princen(step.phi),
@@ -205,7 +206,7 @@ impl HexagonalRow {
             self.converged.to_string(),
             self.stop.code().to_string(),
             self.iterations.to_string(),
-            self.contacts.to_string(),
+            self.contacts.map_or(String::new(), |c| c.to_string()),
             opt(self.force),
             opt(self.force_spread),
             opt(self.energy_per_bubble),
