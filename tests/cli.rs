@@ -406,7 +406,9 @@ fn a_packed_start_beyond_the_validity_limit_is_reported_with_the_route_through_0
         "{log}"
     );
     assert!(!log.contains("max net force"), "{log}");
-    assert_eq!(json(&out)["stop"], "validity_exceeded");
+    // The start scaled to 0.12 is no state of the foam there: no file is written.
+    assert!(log.contains("no state file was written"), "{log}");
+    assert!(!out.exists());
 }
 
 #[test]

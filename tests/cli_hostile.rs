@@ -818,6 +818,43 @@ fn family6_a_step_that_reaches_no_state_has_an_empty_row_and_no_state_file() {
     );
 }
 
+/// A `relax` that solves no state at its φ (seed 2 of 200 packed bubbles at 0.12, whose
+/// overlaps eq. (10) cannot hold, as in `tests/cli.rs`) writes no state file, as a sweep
+/// writes none for such a step: a file already at -o (here the start itself) is untouched,
+/// and the exit code is 0, as for any relaxation that does not converge.
+#[test]
+fn family6_a_relax_that_solves_no_state_writes_no_file() {
+    let d = Scratch::new("relax-no-state");
+    let packed = d.path("packed.json");
+    let mut gen = vec!["generate", "--n", "200", "--polydispersity", "0.2", "--phi"];
+    gen.extend(["0.12", "--packed", "--seed", "2", "-o", s(&packed)]);
+    exits(&gen, 0, &[]);
+    let before = read(&packed);
+    for out in [d.path("relaxed.json"), d.path("relaxed.xyz")] {
+        exits(
+            &["relax", s(&packed), "--phi", "0.12", "-o", s(&out)],
+            0,
+            &[
+                "NOT converged (Morse-Witten validity exceeded",
+                "no state at φ = 0.12 could be solved",
+                "no state file was written",
+            ],
+        );
+        assert!(!out.exists(), "{}", out.display());
+    }
+    exits(
+        &["relax", s(&packed), "--phi", "0.12", "-o", s(&packed)],
+        0,
+        &["no state file was written", "is untouched"],
+    );
+    assert_eq!(read(&packed), before);
+    let names: Vec<_> = fs::read_dir(d.path("."))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 1, "no temporary file is left: {names:?}");
+}
+
 /// An ensemble whose members go past the validity limit: the empty rows are read back by
 /// the resume (members complete), the merge and the analysis; `final.json` is the last
 /// state reached, with that step's outcome.
@@ -925,6 +962,67 @@ fn family5_sweep_and_ensemble_options_are_checked_before_any_work() {
         &["cannot set the liquid fraction to 0.5", "below half of it"],
     );
     assert!(!out.exists(), "a refused run leaves no directory");
+}
+
+/// An explicit `--snapshot` off the ensemble's grid is refused before any work, naming the
+/// grid and its nearest φ; the default 0.13 off a custom grid is skipped with a note (no
+/// `state_<φ>.json`, the final state kept as always); a `--snapshot` on the grid is kept.
+#[test]
+fn family5_an_explicit_snapshot_off_the_grid_is_refused_the_default_is_skipped() {
+    let d = Scratch::new("snapshot-grid");
+    let ens = |out: &Path, snapshot: Option<&str>| {
+        let mut a = vec!["ensemble", "--members", "1", "--n", "12", "--from", "0.2"];
+        a.extend(["--to", "0.18", "--step", "0.01"]);
+        a.extend(snapshot.map(|p| ["--snapshot", p]).into_iter().flatten());
+        a.extend(["-o", s(out)]);
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let refused = d.path("refused");
+    let args = ens(&refused, Some("0.187"));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    exits(
+        &args,
+        2,
+        &[
+            "--snapshot 0.187 is not on the sweep grid --from 0.2 --to 0.18 --step 0.01 (3 values)",
+            "the nearest grid φ is 0.19",
+        ],
+    );
+    assert!(!refused.exists(), "a refused run leaves no directory");
+    let default = d.path("default");
+    let args = ens(&default, None);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    exits(
+        &args,
+        0,
+        &[
+            "note: the default snapshot φ = 0.13 is not on the sweep grid",
+            "1 of 1 members run",
+        ],
+    );
+    let member = default.join("member_0");
+    assert!(member.join("final.json").is_file());
+    let states = fs::read_dir(&member)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with("state_")
+        })
+        .count();
+    assert_eq!(states, 0);
+    let meta: serde_json::Value =
+        serde_json::from_str(&read(&default.join("ensemble.json"))).unwrap();
+    let reproduce = meta["reproduce"].as_str().unwrap();
+    assert!(!reproduce.contains("--snapshot"), "{reproduce}");
+    let on = d.path("on-grid");
+    let args = ens(&on, Some("0.19"));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let log = exits(&args, 0, &["1 of 1 members run"]);
+    assert!(!log.contains("note:"), "{log}");
+    assert!(on.join("member_0/state_0.1900.json").is_file());
 }
 
 /// A box whose area overflows (1e308 × 1e308) is named as such, not as "the shorter box

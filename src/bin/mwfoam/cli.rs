@@ -196,8 +196,12 @@ impl Command {
             }
             Command::Ensemble(a) => {
                 check_step(a.from, a.to, a.step)?;
-                mwfoam::study::EnsembleSettings::new(&crate::ensemble::request_from_args(a))
-                    .map_err(text)?;
+                let st =
+                    mwfoam::study::EnsembleSettings::new(&crate::ensemble::request_from_args(a))
+                        .map_err(text)?;
+                if let Some(phi) = a.snapshot {
+                    check_on_grid(phi, &st.phis, a.from, a.to, a.step)?;
+                }
                 if let Some(s) = a.shard.filter(|s| a.analyse && s.count > 1) {
                     return Err(format!(
                         "--analyse with --shard {}/{}: a shard is not the whole ensemble; run \
@@ -234,6 +238,24 @@ fn check_step(from: f64, to: f64, step: f64) -> Result<(), String> {
         ));
     }
     Ok(())
+}
+
+/// An explicit `--snapshot φ` must be a φ of the sweep grid: off it, no state would be kept.
+fn check_on_grid(phi: f64, phis: &[f64], from: f64, to: f64, step: f64) -> Result<(), String> {
+    if phis.iter().any(|p| (p - phi).abs() < 1e-9) {
+        return Ok(());
+    }
+    let nearest = phis
+        .iter()
+        .copied()
+        .min_by(|a, b| (a - phi).abs().total_cmp(&(b - phi).abs()))
+        .expect("a grid has at least one φ");
+    Err(format!(
+        "--snapshot {phi} is not on the sweep grid --from {from} --to {to} --step {step} ({} \
+         values): no state would be kept there; the nearest grid φ is {}",
+        phis.len(),
+        crate::util::round_text(nearest)
+    ))
 }
 
 /// A sweep's input must not be one of the files it writes into its output directory
@@ -433,6 +455,9 @@ the path is printed. Only a foam that exceeds the limit at the smallest step is 
 past it, naming the contact.
 
 Not converging is a result, not an error: the file says why (reason), and the exit code is 0.
+When no state at φ can be solved at all (the first force solve fails even after the
+overlap-separating steps, as past the validity limit), no file is written (an existing -o
+file is untouched), stderr says so, and the exit code is 0 as well.
 Bad input exits with 1 and one line naming the file, line and value. The relaxation is one
 solve: on SIGINT or SIGTERM it stops at the next iteration and writes the state it reached
 (converged = false, stop = interrupted, exit code 130 or 143); relaxing that file again
@@ -670,7 +695,8 @@ Writes into DIR:
   member_<k>/compress.csv  the steps from --generate-at down to the sweep
   member_<k>/member.json   member, seed, polydispersity (CV and the paper's formula), box
   member_<k>/start.xyz     the generated configuration
-  member_<k>/state_<φ>.json the state at the --snapshot φ (if on the grid)
+  member_<k>/state_<φ>.json the state at the --snapshot φ (the default 0.13 only if on the
+                           grid)
   member_<k>/final.json    the state at the last φ
 With --analyse, also the analysis of `mwfoam analyse` (all members must be present).
 
@@ -709,9 +735,10 @@ pub struct EnsembleArgs {
     /// Step of the relaxation from --generate-at down to the sweep's start.
     #[arg(long, value_name = "S", default_value_t = 0.01, value_parser = positive)]
     pub compress_step: f64,
-    /// Keep the state at this φ of every member (Figure 8 is at 0.13), besides the final one.
-    #[arg(long, value_name = "PHI", default_value_t = 0.13, value_parser = liquid_fraction)]
-    pub snapshot: f64,
+    /// Keep the state at this φ of every member, besides the final one; it must be on the
+    /// sweep grid. Default: 0.13 (Figure 8), kept when on the grid (a note on stderr when not).
+    #[arg(long, value_name = "PHI", value_parser = liquid_fraction)]
+    pub snapshot: Option<f64>,
     /// Run only the members k with k % N == I.
     #[arg(long, value_name = "I/N", value_parser = shard)]
     pub shard: Option<Shard>,

@@ -112,6 +112,8 @@ pub fn member_line(m: &MemberOutcome) -> String {
 pub struct EnsembleMessages {
     /// Says what is run, before the members start (`ensemble: …`).
     header: Box<dyn Fn(&EnsembleBegin) -> String + Sync>,
+    /// Printed after the start line: the default snapshot φ is not on the grid.
+    note: Option<String>,
     steps_each: usize,
     bar: OnceLock<Bar>,
 }
@@ -146,8 +148,21 @@ impl EnsembleMessages {
                 dir.display()
             )
         };
+        // An explicit --snapshot is on the grid (`Command::check`); the default may not be.
+        let note = st.snapshot_phi.is_none().then(|| {
+            format!(
+                "ensemble: note: the default snapshot φ = {} is not on the sweep grid --from {} \
+                 --to {} --step {}: no state_<φ>.json is kept per member and foam.svg draws the \
+                 final state (`mwfoam ensemble --snapshot PHI` keeps a φ of the grid)",
+                EnsembleRequest::default().snapshot,
+                st.from,
+                st.to,
+                st.step
+            )
+        });
         Self {
             header: Box::new(header),
+            note,
             steps_each,
             bar: OnceLock::new(),
         }
@@ -164,6 +179,9 @@ impl EnsembleMessages {
 impl EnsembleObserver for EnsembleMessages {
     fn start(&self, b: &EnsembleBegin) {
         log!("{}", (self.header)(b));
+        if let Some(note) = &self.note {
+            log!("{note}");
+        }
         let _ = self.bar.set(Bar::new(b.to_run, self.steps_each));
     }
 
@@ -225,7 +243,7 @@ pub fn request_from_args(a: &EnsembleArgs) -> EnsembleRequest {
         step: a.step,
         generate_at: a.generate_at,
         compress_step: a.compress_step,
-        snapshot: a.snapshot,
+        snapshot: a.snapshot.unwrap_or(EnsembleRequest::default().snapshot),
         params: solver_params(&a.solve),
     }
 }

@@ -108,13 +108,18 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("xyz") || e.eq_ignore_ascii_case("extxyz"));
-    if is_xyz {
-        let mut extra = vec![("command", command_line())];
-        extra.extend(seed.map(|s| ("seed", s.to_string())));
-        io::write_state_xyz(&a.output, &foam, Some(r), &extra)?;
-    } else {
-        let rec = StateRecord::new(&foam, Some(r), &params, seed, Some(command_line()));
-        io::write_state(&a.output, &rec)?;
+    // A relaxation that solved no state at φ (its first force solve failed even after the
+    // overlap-separating steps) holds only the start scaled to φ, with no contacts or forces
+    // of its own: no file is written for it, as a sweep writes none for such a step.
+    if !r.kept_start {
+        if is_xyz {
+            let mut extra = vec![("command", command_line())];
+            extra.extend(seed.map(|s| ("seed", s.to_string())));
+            io::write_state_xyz(&a.output, &foam, Some(r), &extra)?;
+        } else {
+            let rec = StateRecord::new(&foam, Some(r), &params, seed, Some(command_line()));
+            io::write_state(&a.output, &rec)?;
+        }
     }
     // The φ passed through on the way (a walk of one relaxation stopped at its first step).
     let via = if walk.path.len() > 1 {
@@ -129,6 +134,18 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
     } else {
         String::new()
     };
+    if r.stop == StopReason::Interrupted && r.kept_start {
+        let cause = stop.cause().expect("only a stop interrupts");
+        return Err(CliError::Stopped {
+            cause,
+            message: format!(
+                "relax stopped at φ = {}{via} before any state there was solved; no file was \
+                 written ({} is untouched): run the command again to start over",
+                walk.phi,
+                a.output.display()
+            ),
+        });
+    }
     if r.stop == StopReason::Interrupted {
         let cause = stop.cause().expect("only a stop interrupts");
         return Err(CliError::Stopped {
@@ -162,11 +179,9 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
         String::new()
     };
     if r.kept_start {
-        // The file holds the unsolved start: its contacts and net forces (none for a
-        // configuration without forces) say nothing about the foam at φ.
         log!(
             "relax: {status}{via}; no state at φ = {} could be solved ({} overlap-separating \
-             steps tried): {} holds the start, scaled to that φ",
+             steps tried): no state file was written ({} is untouched)",
             walk.phi,
             walk.report.iterations,
             a.output.display()
