@@ -10,7 +10,12 @@
 
 use crate::math::{IVec2, Real, Vec2};
 use crate::space::PeriodicBox;
+use rayon::prelude::*;
 use std::ops::Range;
+
+/// The smallest store whose geometry is refreshed on the thread pool: each contact is
+/// computed alone, so the bits are the same either way.
+const PARALLEL_MIN_CONTACTS: usize = 1 << 15;
 
 /// Which end of a contact a slot belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -172,15 +177,24 @@ impl ContactStore {
 
     /// Recompute normals and distances from the centres.
     pub fn refresh_geometry(&mut self, bx: &PeriodicBox, positions: &[Vec2]) {
-        for c in 0..self.len() {
-            let d = bx.displacement(
-                positions[self.i[c] as usize],
-                positions[self.j[c] as usize],
-                self.shift[c],
-            );
+        let (i, j, shift) = (&self.i, &self.j, &self.shift);
+        let one = |c: usize, distance: &mut Real, normal: &mut Vec2| {
+            let d = bx.displacement(positions[i[c] as usize], positions[j[c] as usize], shift[c]);
             let len = d.length();
-            self.distance[c] = len;
-            self.normal[c] = d / len;
+            *distance = len;
+            *normal = d / len;
+        };
+        if i.len() >= PARALLEL_MIN_CONTACTS {
+            self.distance
+                .par_iter_mut()
+                .zip(self.normal.par_iter_mut())
+                .enumerate()
+                .for_each(|(c, (distance, normal))| one(c, distance, normal));
+        } else {
+            let geometry = self.distance.iter_mut().zip(self.normal.iter_mut());
+            for (c, (distance, normal)) in geometry.enumerate() {
+                one(c, distance, normal);
+            }
         }
     }
 

@@ -32,10 +32,11 @@ use super::newton::NewtonStep;
 use super::{stop_asked, Control, Progress, SchemeOutcome, SolverParams, StopReason};
 use crate::contacts::ContactStore;
 use crate::foam::Foam;
-use crate::grid::NeighbourList;
+use crate::grid::{CandidatePair, NeighbourList};
 use crate::math::{Real, Vec2};
 use crate::morse_witten::G_MAX;
 use crate::space::PeriodicBox;
+use rayon::prelude::*;
 use std::cmp::Ordering;
 use std::f64::consts::PI;
 
@@ -93,32 +94,18 @@ impl ForceState {
             // pushing (at 10⁵ bubbles the growth copies were ~2 % of a step).
             let mut cand = ContactStore::with_capacity(previous.len() + previous.len() / 16 + 16);
             self.matched.clear();
-            let mut k = 0;
-            for p in self.list.pairs() {
-                let (i, j) = (p.i as usize, p.j as usize);
-                let d2 = self
-                    .bx
-                    .displacement(pos[i], pos[j], p.shift)
-                    .length_squared();
-                let reach = self.radii[i] + self.radii[j] + bulge[i] + bulge[j] + CANDIDATE_SKIN;
-                if d2 >= reach * reach {
-                    continue;
-                }
-                let pk = (p.i, p.j, p.shift.x, p.shift.y);
-                while k < previous.len() && key(previous, k).cmp(&pk) == Ordering::Less {
-                    k += 1;
-                }
-                let f = if k < previous.len() && key(previous, k) == pk {
-                    self.matched.push(k as u32);
-                    match trend {
-                        Some((change, scale)) => (previous.force[k] + scale * change[k]).max(0.0),
-                        None => previous.force[k],
-                    }
-                } else {
-                    self.matched.push(u32::MAX);
-                    0.0
-                };
-                cand.push(p.i, p.j, p.shift, f);
+            let select = |pairs: &[CandidatePair]| {
+                select_candidates(&self.bx, pos, &self.radii, &bulge, pairs, previous, trend)
+            };
+            let pairs = self.list.pairs();
+            let picked: Vec<Vec<Picked>> = if pairs.len() >= PARALLEL_MIN_PAIRS {
+                pairs.par_chunks(PAIRS_PER_TASK).map(select).collect()
+            } else {
+                vec![select(pairs)]
+            };
+            for p in picked.iter().flatten() {
+                self.matched.push(p.matched);
+                cand.push(p.pair.i, p.pair.j, p.pair.shift, p.force);
             }
             cand.refresh_geometry(&self.bx, pos);
             cand.index(n);
@@ -157,6 +144,75 @@ impl ForceState {
         };
         Err(Box::new((previous.clone(), failure)))
     }
+}
+
+/// Neighbour pairs per parallel task of the candidate selection, and the smallest list that
+/// is split: each pair is judged alone, so the candidates do not depend on the split.
+const PAIRS_PER_TASK: usize = 8192;
+const PARALLEL_MIN_PAIRS: usize = 4 * PAIRS_PER_TASK;
+
+/// A candidate pair, its warm-start force, and its index in the previous store (or
+/// `u32::MAX`).
+struct Picked {
+    pair: CandidatePair,
+    force: Real,
+    matched: u32,
+}
+
+/// The pairs of `pairs` (sorted by key) close enough to touch given the bulge bounds, each
+/// warm-started from the candidate of `previous` (sorted by key) with the same key, with
+/// its force extrapolated along `trend` if given (F = F_previous + scale · change).
+fn select_candidates(
+    bx: &PeriodicBox,
+    pos: &[Vec2],
+    radii: &[Real],
+    bulge: &[Real],
+    pairs: &[CandidatePair],
+    previous: &ContactStore,
+    trend: Option<(&[Real], Real)>,
+) -> Vec<Picked> {
+    let mut out = Vec::with_capacity(pairs.len() / 2);
+    let Some(first) = pairs.first() else {
+        return out;
+    };
+    // The first candidate of `previous` not below the first pair (a binary search).
+    let first = (first.i, first.j, first.shift.x, first.shift.y);
+    let (mut k, mut hi) = (0, previous.len());
+    while k < hi {
+        let mid = (k + hi) / 2;
+        if key(previous, mid) < first {
+            k = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    for p in pairs {
+        let (i, j) = (p.i as usize, p.j as usize);
+        let d2 = bx.displacement(pos[i], pos[j], p.shift).length_squared();
+        let reach = radii[i] + radii[j] + bulge[i] + bulge[j] + CANDIDATE_SKIN;
+        if d2 >= reach * reach {
+            continue;
+        }
+        let pk = (p.i, p.j, p.shift.x, p.shift.y);
+        while k < previous.len() && key(previous, k).cmp(&pk) == Ordering::Less {
+            k += 1;
+        }
+        let (force, matched) = if k < previous.len() && key(previous, k) == pk {
+            let f = match trend {
+                Some((change, scale)) => (previous.force[k] + scale * change[k]).max(0.0),
+                None => previous.force[k],
+            };
+            (f, k as u32)
+        } else {
+            (0.0, u32::MAX)
+        };
+        out.push(Picked {
+            pair: *p,
+            force,
+            matched,
+        });
+    }
+    out
 }
 
 /// Outward bulge bound B_b = R_b G_MAX Σ F⁺ / 2π of every bubble.

@@ -172,11 +172,27 @@ impl ForceSolver {
         self.q.clear();
         self.b.clear();
         self.diag_a.clear();
-        for c in 0..m {
-            let (ri, rj) = (radii[cs.i[c] as usize], radii[cs.j[c] as usize]);
-            self.q.push(ri * rj / (2.0 * (ri + rj)));
-            self.b.push(ri + rj - cs.distance[c]);
-            self.diag_a.push(3.0 * (ri + rj) / (4.0 * PI));
+        let pair_radii = |c: usize| (radii[cs.i[c] as usize], radii[cs.j[c] as usize]);
+        let q = |c: usize| {
+            let (ri, rj) = pair_radii(c);
+            ri * rj / (2.0 * (ri + rj))
+        };
+        let b = |c: usize| {
+            let (ri, rj) = pair_radii(c);
+            ri + rj - cs.distance[c]
+        };
+        let diag_a = |c: usize| {
+            let (ri, rj) = pair_radii(c);
+            3.0 * (ri + rj) / (4.0 * PI)
+        };
+        if Split::for_bubbles(cs.n_bubbles_indexed()).threads {
+            self.q.par_extend((0..m).into_par_iter().map(q));
+            self.b.par_extend((0..m).into_par_iter().map(b));
+            self.diag_a.par_extend((0..m).into_par_iter().map(diag_a));
+        } else {
+            self.q.extend((0..m).map(q));
+            self.b.extend((0..m).map(b));
+            self.diag_a.extend((0..m).map(diag_a));
         }
         for v in [
             &mut self.af,
@@ -683,26 +699,33 @@ impl Blocks {
         new.slot_contact
             .extend((0..n_slots).map(|s| cs.slot_contact(s) as u32));
         new.reference.clear();
-        let mut reuse = Vec::with_capacity(n);
         let mut total = 0;
         for bubble in 0..n {
             let slots = cs.slots_of(bubble);
-            let deg = slots.len();
-            total += deg * deg;
+            total += slots.len() * slots.len();
             new.offset.push(total);
             new.slot_offset.push(slots.end);
-            let old = if same_bubbles {
+        }
+        let old_slots = |bubble: usize| {
+            if same_bubbles {
                 previous.slot_offset[bubble]..previous.slot_offset[bubble + 1]
             } else {
                 0..0
-            };
-            // The same contacts in the same slots as the block of the previous build?
-            let same = deg > 0
-                && old.len() == deg
-                && slots.clone().zip(old.clone()).all(|(s, o)| {
-                    earlier[new.slot_contact[s] as usize] == previous.slot_contact[o]
-                });
-            let kept = same && {
+            }
+        };
+        let slot_contact = &new.slot_contact;
+        // Keep the block of the previous build? The same contacts in the same slots, none
+        // turned by more than the budget allows.
+        let kept = |bubble: usize| {
+            let slots = cs.slots_of(bubble);
+            let old = old_slots(bubble);
+            let same = !slots.is_empty()
+                && old.len() == slots.len()
+                && slots
+                    .clone()
+                    .zip(old.clone())
+                    .all(|(s, o)| earlier[slot_contact[s] as usize] == previous.slot_contact[o]);
+            same && {
                 let force_sum: Real = slots
                     .clone()
                     .map(|s| cs.force[cs.slot_contact(s)].max(0.0))
@@ -712,21 +735,37 @@ impl Blocks {
                 } else {
                     0.0
                 };
-                slots.clone().zip(old.clone()).all(|(s, o)| {
+                slots.zip(old).all(|(s, o)| {
                     (cs.slot_direction(s) - previous.reference[o]).length_squared() <= turn * turn
                 })
-            };
-            if kept {
-                new.reference.extend_from_slice(&previous.reference[old]);
-            } else {
-                new.reference.extend(slots.map(|s| cs.slot_direction(s)));
             }
-            reuse.push(kept);
-        }
-        debug_assert_eq!(new.reference.len(), n_slots);
+        };
+        let parallel = Split::for_bubbles(n).threads;
+        let reuse: Vec<bool> = if parallel {
+            (0..n).into_par_iter().map(kept).collect()
+        } else {
+            (0..n).map(kept).collect()
+        };
+        // The directions each block is computed at: the kept blocks' old ones, else today's.
+        new.reference.resize(n_slots, Vec2::ZERO);
+        let reference = |bubbles: Range<usize>, out: &mut [Vec2]| {
+            let mut at = 0;
+            for bubble in bubbles {
+                let slots = cs.slots_of(bubble);
+                let here = &mut out[at..at + slots.len()];
+                at += slots.len();
+                if reuse[bubble] {
+                    here.copy_from_slice(&previous.reference[old_slots(bubble)]);
+                } else {
+                    for (r, s) in here.iter_mut().zip(slots) {
+                        *r = cs.slot_direction(s);
+                    }
+                }
+            }
+        };
+        for_bubble_chunks(&mut new.reference, &new.slot_offset, parallel, reference);
         self.rebuilt = reuse.iter().filter(|k| !**k).count();
         new.value.resize(total, 0.0);
-        let parallel = Split::for_bubbles(n).threads;
         let (reuse, old) = (&reuse, previous);
         let fill = |bubbles: Range<usize>, values: &mut [Real]| {
             let mut at = 0;
@@ -884,11 +923,11 @@ fn reduce_ranges<R: Send>(
 /// Call `f(bubbles, data[bounds[first]..bounds[last + 1]])` on consecutive runs of
 /// `BUBBLES_PER_TASK` bubbles, in parallel if `parallel`, else once over all bubbles.
 /// `bounds[b]` is where bubble b's data starts (`bounds.len()` = bubbles + 1).
-fn for_bubble_chunks(
-    data: &mut [Real],
+fn for_bubble_chunks<T: Send>(
+    data: &mut [T],
     bounds: &[usize],
     parallel: bool,
-    f: impl Fn(Range<usize>, &mut [Real]) + Sync,
+    f: impl Fn(Range<usize>, &mut [T]) + Sync,
 ) {
     let n = bounds.len() - 1;
     if n == 0 {
