@@ -9,7 +9,7 @@ line tension γ = 1, lengths in the mean radius R0, forces in γ; liquid fractio
     foam = mwfoam.generate(n=100, polydispersity=0.2, phi=0.18, seed=1)
     result = foam.relax(phi=0.15)
     print(result.converged, result.energy_per_bubble, result.z)
-    foam.write("relaxed.json")
+    foam.write("relaxed.json")   # or .xyz (ASE, OVITO), .gsd (HOOMD, OVITO: contacts as bonds)
 
 `sweep` and `ensemble` run the command line's studies (same files, same resume) and
 return their tables as dicts of numpy arrays (`pandas.DataFrame(table)`). Every long call

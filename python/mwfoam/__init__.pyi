@@ -129,8 +129,14 @@ class Foam:
         ``KeyboardInterrupt`` propagates with the interrupted ``Result`` as ``.result``.
         A set ``stop`` returns that ``Result`` instead. Bad arguments raise ``ValueError``."""
     def write(self, path: _Path) -> None:
-        """Write ``.json`` (mwfoam state with the last relax's outcome, as ``mwfoam relax -o``)
-        or ``.xyz``/``.extxyz`` (extended XYZ), atomically."""
+        """Write the foam, chosen by the extension, atomically: ``.json`` the mwfoam state
+        with the last relax's outcome (as ``mwfoam relax -o F.json``); ``.xyz``/``.extxyz``
+        extended XYZ for ASE and OVITO (radius, bubble_energy, forces = net force, rattler,
+        coordination; as ``mwfoam relax -o F.xyz``); ``.gsd`` HOOMD's GSD through the ``gsd``
+        package (``pip install gsd``): a 2D box centred at the origin, diameters, the
+        contacts as bonds with ``log/bonds/force``, ``x_ij``, ``x_ji`` and the per-bubble
+        ``log/particles/bubble_energy``, ``net_force``, ``coordination``, ``rattler``, which
+        OVITO reads as bond and particle properties (docs/formats.md, "GSD")."""
 
 def read(path: _Path, box: Optional[Tuple[float, float]] = None) -> Foam:
     """Read ``.json`` (state: contacts kept), ``.xyz``/``.extxyz``, or plain ``x y r`` text

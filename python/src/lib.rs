@@ -436,12 +436,17 @@ impl PyFoam {
 
     /// Write the foam: `.json` an mwfoam state (schema mwfoam-state/1, with the outcome and
     /// parameters of the last `relax`, as `mwfoam relax -o` writes it), `.xyz`/`.extxyz`
-    /// extended XYZ (OVITO). Atomic: a temporary file, then renamed.
+    /// extended XYZ (ASE, OVITO; with the outcome of the last `relax`, as `mwfoam relax -o
+    /// F.xyz` writes it), `.gsd` HOOMD's GSD with the contact network as bonds (through the
+    /// `gsd` package, `mwfoam._gsd`). Atomic: a temporary file, then renamed.
     fn write(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         let ext = path
             .extension()
             .and_then(|e| e.to_str())
             .map(|e| e.to_ascii_lowercase());
+        if ext.as_deref() == Some("gsd") {
+            return self.write_gsd(py, &path);
+        }
         py.detach(|| match ext.as_deref() {
             Some("json") => io::write_state(&path, &self.record()).map_err(io_error),
             Some("xyz") | Some("extxyz") => {
@@ -450,13 +455,52 @@ impl PyFoam {
                     .map(|s| ("seed", s.to_string()))
                     .into_iter()
                     .collect();
-                io::write_xyz(&path, &self.foam, &extra).map_err(io_error)
+                let report = self.solved.as_ref().map(|s| &s.report);
+                io::write_state_xyz(&path, &self.foam, report, &extra).map_err(io_error)
             }
             _ => Err(PyValueError::new_err(format!(
-                "{}: unknown format: write .json (an mwfoam state) or .xyz (extended XYZ)",
+                "{}: unknown format: write .json (an mwfoam state), .xyz (extended XYZ) or \
+                 .gsd (GSD with the contacts as bonds)",
                 path.display()
             ))),
         })
+    }
+}
+
+impl PyFoam {
+    /// The arrays and observables of the state, handed to `mwfoam._gsd.write`, which writes
+    /// them through the `gsd` package.
+    fn write_gsd(&self, py: Python<'_>, path: &Path) -> PyResult<()> {
+        let record = self.record();
+        let f = &self.foam;
+        let data = PyDict::new(py);
+        data.set_item("box", (record.box_sides[0], record.box_sides[1]))?;
+        let positions: Vec<Vec2> = record
+            .positions
+            .iter()
+            .map(|p| Vec2::new(p[0], p[1]))
+            .collect();
+        data.set_item("positions", vec2_array(py, &positions)?)?;
+        data.set_item("radii", PyArray1::from_slice(py, &record.radii))?;
+        data.set_item("contacts", contacts_table(py, &record)?)?;
+        data.set_item("energies", PyArray1::from_slice(py, &record.bubble_energy))?;
+        data.set_item("net_forces", vec2_array(py, &f.net_forces())?)?;
+        data.set_item(
+            "contact_numbers",
+            int_array(py, analysis::contact_numbers(f).into_iter()),
+        )?;
+        data.set_item("rattlers", PyArray1::from_vec(py, analysis::rattlers(f)))?;
+        data.set_item("phi", record.phi)?;
+        data.set_item("energy_per_bubble", record.energy_per_bubble)?;
+        data.set_item("max_net_force", record.max_net_force)?;
+        data.set_item("z", record.z)?;
+        data.set_item("z_nonrattler", record.z_nonrattler)?;
+        data.set_item("z_isostatic", record.z_isostatic)?;
+        data.set_item("converged", record.converged)?;
+        data.set_item("iterations", record.iterations)?;
+        py.import("mwfoam._gsd")?
+            .call_method1("write", (path, data))?;
+        Ok(())
     }
 }
 
