@@ -3,7 +3,7 @@
 //! | format | read | write | keeps contacts |
 //! |---|---|---|---|
 //! | JSON state ([`state`], schema `mwfoam-state/1`) | [`read_state`], [`read_state_record`] | [`write_state`] | yes: shifts, forces, x_ij, x_ji, exactly |
-//! | extended XYZ ([`xyz`], OVITO/ASE) | [`read_xyz`] | [`write_state_xyz`], [`write_xyz`] | no (per-bubble energy, net force, rattler flag and contact count are written) |
+//! | extended XYZ ([`xyz`], OVITO/ASE) | [`read_xyz`] | [`write_state_xyz`], [`write_state_file_xyz`], [`write_xyz`] | no (per-bubble energy, net force, rattler flag and contact count are written) |
 //! | plain text ([`text`], `x y r` per line, box given separately) | [`read_text`] | — | no |
 //! | CSV tables | — | [`write_csv`], [`CsvTable`] | — |
 //!
@@ -49,7 +49,10 @@ pub use state::{
     ParamsRecord, StateRecord, MAX_IMAGE_SHIFT, STATE_SCHEMA,
 };
 pub use text::{parse_text, read_text};
-pub use xyz::{format_state_xyz, format_xyz, parse_xyz, read_xyz, write_state_xyz, write_xyz};
+pub use xyz::{
+    format_state_xyz, format_xyz, parse_xyz, read_xyz, write_state_file_xyz, write_state_xyz,
+    write_xyz,
+};
 
 use crate::bubbles::Bubbles;
 use crate::contacts::ContactStore;

@@ -117,6 +117,50 @@ pub fn format_state_xyz(
     extra: &[(&str, String)],
     path: &Path,
 ) -> Result<String, IoError> {
+    let outcome = report.map(|r| Outcome {
+        converged: r.converged,
+        stop: r.stop.code().to_string(),
+        reason: r.stop.to_string(),
+        iterations: r.iterations,
+    });
+    format_outcome_xyz(foam, outcome.as_ref(), extra, path)
+}
+
+/// Write the JSON state at `state` as extended XYZ at `path` (atomically): the text
+/// [`write_state_xyz`] writes of the foam and report that produced the state, from what
+/// the state records (the foam as stored; `converged`, `stop`, `reason`, `iterations`; then
+/// `command` and `seed` when recorded).
+pub fn write_state_file_xyz(state: &Path, path: &Path) -> Result<(), IoError> {
+    let (loaded, rec) = super::read_state_record(state)?;
+    let outcome = rec.converged.map(|converged| Outcome {
+        converged,
+        stop: rec.stop.clone().unwrap_or_default(),
+        reason: rec.reason.clone().unwrap_or_default(),
+        iterations: rec.iterations,
+    });
+    let mut extra: Vec<(&str, String)> =
+        rec.command.iter().map(|c| ("command", c.clone())).collect();
+    extra.extend(rec.seed.map(|s| ("seed", s.to_string())));
+    let text = format_outcome_xyz(&loaded.foam, outcome.as_ref(), &extra, path)?;
+    write_atomic(path, text.as_bytes())
+}
+
+/// The outcome of a solve as the comment line records it.
+struct Outcome {
+    converged: bool,
+    /// [`crate::solver::StopReason::code`].
+    stop: String,
+    /// The stop reason in words (written only when not converged).
+    reason: String,
+    iterations: usize,
+}
+
+fn format_outcome_xyz(
+    foam: &Foam,
+    outcome: Option<&Outcome>,
+    extra: &[(&str, String)],
+    path: &Path,
+) -> Result<String, IoError> {
     for (key, _) in extra {
         if key.is_empty() || key.contains(|c: char| c.is_whitespace() || c == '"' || c == '=') {
             return Err(IoError::BadCommentKey {
@@ -144,16 +188,16 @@ pub fn format_state_xyz(
         fmt_real(f.liquid_fraction()),
         fmt_real(analysis::energy_per_bubble(&f)),
     );
-    match report {
+    match outcome {
         Some(r) => {
             let _ = write!(
                 out,
                 " converged={} stop={}",
                 if r.converged { "T" } else { "F" },
-                r.stop.code()
+                r.stop
             );
             if !r.converged {
-                let _ = write!(out, " reason={}", quote(&r.stop.to_string()));
+                let _ = write!(out, " reason={}", quote(&r.reason));
             }
             let _ = write!(out, " iterations={}", r.iterations);
         }

@@ -4,6 +4,16 @@ use clap::{Args, Parser, Subcommand};
 use mwfoam::solver::Scheme;
 use std::path::PathBuf;
 
+/// Which relaxed states of a sweep or ensemble are also written as extended XYZ (`--xyz`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum XyzStates {
+    /// Beside every JSON state written (sweep: each `state_<phi>.json`; ensemble: the
+    /// snapshot and `final.json` of every member).
+    Each,
+    /// Only the last state (sweep: the last step's; ensemble: every member's `final.json`).
+    Final,
+}
+
 const UNITS: &str = "\
 Units: line tension γ = 1; lengths in units of the mean bubble radius R0 (so forces are in γ
 and the box is given in R0). Liquid fraction φ = 1 − Σ π R_i² / (Lx Ly): the fraction of the
@@ -459,6 +469,8 @@ Writes into DIR (created if needed), each file atomically:
                        then z_isostatic, n_rattlers, stop, reason (rewritten after every
                        step, so it is always complete on disk)
   state_<phi>.json     the JSON state of every step (phi with 4 decimals)
+  state_<phi>.xyz      with --xyz each (every step) or --xyz final (the last): the state as
+                       extended XYZ for OVITO and ASE
   sweep.json           the settings, input fingerprint, seed and command line of the run
 Progress: one line per step on stderr, and every 15 s within a long step. A step that does not converge is recorded (converged =
 false, stop, reason) and the sweep goes on from the state it reached. Every step starts
@@ -498,6 +510,10 @@ pub struct SweepArgs {
     pub solve: SolveArgs,
     #[command(flatten)]
     pub stop: StopArgs,
+    /// Also write states as extended XYZ for OVITO and ASE, `state_<phi>.xyz` beside
+    /// `state_<phi>.json`: `each` state, or only the `final` one (docs/formats.md).
+    #[arg(long, value_name = "WHICH")]
+    pub xyz: Option<XyzStates>,
     /// Output directory (a rerun into it with the same settings resumes).
     #[arg(short = 'o', long = "output", value_name = "DIR")]
     pub output: PathBuf,
@@ -652,6 +668,8 @@ Writes into DIR:
   member_<k>/start.xyz     the generated configuration
   member_<k>/state_<φ>.json the state at the --snapshot φ (if on the grid)
   member_<k>/final.json    the state at the last φ
+  member_<k>/*.xyz         with --xyz each: state_<φ>.xyz and final.xyz; --xyz final:
+                           final.xyz (extended XYZ for OVITO and ASE)
 With --analyse, also the analysis of `mwfoam analyse` (all members must be present).
 
 {UNITS}
@@ -704,6 +722,10 @@ pub struct EnsembleArgs {
     pub stop: StopArgs,
     #[command(flatten)]
     pub analysis: AnalysisArgs,
+    /// Also write members' states as extended XYZ for OVITO and ASE, beside the JSON:
+    /// `each` (the snapshot and `final.xyz`) or only `final` (`final.xyz`).
+    #[arg(long, value_name = "WHICH")]
+    pub xyz: Option<XyzStates>,
     /// Output directory (a rerun into it with the same settings resumes).
     #[arg(short = 'o', long = "output", value_name = "DIR")]
     pub output: PathBuf,

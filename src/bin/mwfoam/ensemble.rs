@@ -3,8 +3,9 @@
 //! how it resumes and shards: see [`mwfoam::study::run_ensemble`].
 
 use crate::analyse;
-use crate::cli::EnsembleArgs;
+use crate::cli::{EnsembleArgs, XyzStates};
 use crate::sweep::solver_params;
+use crate::sweep::write_xyz_beside;
 use crate::util::{command_line, resume_hint, thread_pool, CliError, Stop};
 use indicatif::{ProgressBar, ProgressStyle};
 use mwfoam::jamming;
@@ -286,10 +287,37 @@ pub fn run(a: &EnsembleArgs) -> Result<(), CliError> {
     }
     let stop = Stop::install(a.stop.max_walltime)?;
     let summary = run_members(&st, a.shard, a.solve.threads, &a.output, &stop)?;
+    if let Some(which) = a.xyz {
+        write_members_xyz(&st, a.shard, &a.output, which)?;
+    }
     log!("ensemble: {}", summary_line(&summary));
     if a.analyse {
         let data = study::load(std::slice::from_ref(&a.output), false)?;
         analyse::write_and_tell(&data, &a.analysis, &a.output)?;
+    }
+    Ok(())
+}
+
+/// `--xyz`: the states of every complete member of the shard also as extended XYZ, beside
+/// their JSON (members complete from an earlier run included).
+fn write_members_xyz(
+    st: &EnsembleSettings,
+    shard: Option<Shard>,
+    dir: &Path,
+    which: XyzStates,
+) -> Result<(), CliError> {
+    let settings = st.to_value();
+    for k in (0..st.members).filter(|&k| shard.is_none_or(|s| s.contains(k))) {
+        if !study::ensemble::member_complete(dir, k, st, &settings) {
+            continue;
+        }
+        let mdir = dir.join(study::ensemble::member_dir_name(k));
+        if which == XyzStates::Each {
+            if let Some(p) = st.snapshot_phi {
+                write_xyz_beside(&mdir.join(study::sweep::state_name(p)))?;
+            }
+        }
+        write_xyz_beside(&mdir.join("final.json"))?;
     }
     Ok(())
 }

@@ -2,7 +2,7 @@
 //! (reading the input, the messages, the exit on a stop). What a sweep writes and how it
 //! resumes is the library's: see [`mwfoam::study::run_sweep`].
 
-use crate::cli::{InputArgs, RelaxArgs, SolveArgs, SweepArgs};
+use crate::cli::{InputArgs, RelaxArgs, SolveArgs, SweepArgs, XyzStates};
 use crate::util::{
     command_line, ensure_dir, print_warnings, reproducible_command_line, resume_hint, thread_pool,
     xyz_seed, CliError, Stop, Watch,
@@ -296,6 +296,14 @@ pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
         pool.install(|| run_sweep(&a.output, start, &spec, stop.token(), &mut messages))?;
     let total = summary.total;
     let finished = summary.finished();
+    let xyz_of = match a.xyz {
+        Some(XyzStates::Each) => &spec.phis[..finished],
+        Some(XyzStates::Final) if finished == total => &spec.phis[total - 1..],
+        _ => &[],
+    };
+    for &phi in xyz_of {
+        write_xyz_beside(&a.output.join(state_name(phi)))?;
+    }
     if let Some(cause) = summary.stopped {
         let last = match finished {
             0 => "no step is finished yet".to_string(),
@@ -324,5 +332,11 @@ pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
         summary.converged(),
         summary.wall_s
     );
+    Ok(())
+}
+
+/// `--xyz`: the JSON state at `json` also as extended XYZ, the same name with `.xyz`.
+pub fn write_xyz_beside(json: &std::path::Path) -> Result<(), CliError> {
+    io::write_state_file_xyz(json, &json.with_extension("xyz"))?;
     Ok(())
 }
