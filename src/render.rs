@@ -21,7 +21,10 @@
 //!   contact's image shift, stroke width proportional to F (the largest force has width
 //!   [`FORCE_WIDTH_R0`] × the mean radius), drawn again in every periodic image the segment
 //!   enters, so a contact across an edge shows both halves; a width scale is drawn beside.
-//! - Title (or [`FoamPictureOptions::title`]) and a line with N, φ, ε (eq. 18 per bubble) and Z.
+//! - Title (or [`FoamPictureOptions::title`]): "Morse–Witten foam" only for a relaxed state,
+//!   and a line with N, φ, ε (eq. 18 per bubble), Z, the box sides (R0) and whether the state
+//!   was relaxed and converged ([`FoamPictureOptions::converged`]); the colour bar is
+//!   labelled in the unit of ε_i, 4πγR0 (eq. 18).
 //! - The y axis points up: world (x, y) is drawn at (x, Ly − y) scaled to pixels.
 //!
 //! The data drawn: [`foam_picture_csv`] (one row per bubble) and [`contact_network_csv`]
@@ -86,8 +89,14 @@ pub struct FoamPictureOptions {
     pub show_forces: bool,
     /// Shade bubbles by their excess energy ε_i (otherwise a uniform light grey). Default true.
     pub show_energy: bool,
-    /// First title line; default "Morse–Witten foam". The line with N, φ, ε, Z is always drawn.
+    /// First title line; default "Morse–Witten foam" for a relaxed state and "Bubble
+    /// configuration (not relaxed)" otherwise. The line with N, φ, ε, Z, the box and the
+    /// state's outcome is always drawn.
     pub title: Option<String>,
+    /// The outcome of the solve that produced the state: `Some(true)` relaxed and converged,
+    /// `Some(false)` relaxed but not converged, None not relaxed (a starting configuration,
+    /// or a file that does not say). Default None.
+    pub converged: Option<bool>,
 }
 
 impl Default for FoamPictureOptions {
@@ -97,6 +106,7 @@ impl Default for FoamPictureOptions {
             show_forces: true,
             show_energy: true,
             title: None,
+            converged: None,
         }
     }
 }
@@ -375,7 +385,12 @@ pub fn foam_svg(foam: &Foam, opts: &FoamPictureOptions) -> String {
     );
 
     // Titles.
-    let title = opts.title.as_deref().unwrap_or("Morse–Witten foam");
+    let (default_title, outcome) = match opts.converged {
+        Some(true) => ("Morse–Witten foam", "relaxed, converged"),
+        Some(false) => ("Morse–Witten foam", "relaxed, NOT converged"),
+        None => ("Bubble configuration (not relaxed)", "not relaxed"),
+    };
+    let title = opts.title.as_deref().unwrap_or(default_title);
     let coordination = analysis::coordination(foam);
     let _ = writeln!(
         out,
@@ -385,12 +400,14 @@ pub fn foam_svg(foam: &Foam, opts: &FoamPictureOptions) -> String {
     );
     let _ = writeln!(
         out,
-        "<text x=\"{}\" y=\"46\" {FONT} font-size=\"13\">N = {n}, φ = {}, ε = {}, Z = {}, {} contacts</text>",
+        "<text x=\"{}\" y=\"46\" {FONT} font-size=\"13\">N = {n}, φ = {}, ε = {}, Z = {}, {} contacts, box {} × {} R0; {outcome}</text>",
         num(margin),
         fixed(foam.liquid_fraction(), 4),
         sci(if n > 0 { energies.iter().sum::<Real>() / n as Real } else { 0.0 }),
         fixed(coordination.z, 3),
-        foam.contacts.len()
+        foam.contacts.len(),
+        fixed(lx, 2),
+        fixed(ly, 2)
     );
 
     if !problems.is_empty() {
@@ -486,7 +503,7 @@ pub fn foam_svg(foam: &Foam, opts: &FoamPictureOptions) -> String {
         let bar_h = 170.0;
         let _ = writeln!(
             out,
-            "<text x=\"{}\" y=\"{}\" {FONT} font-size=\"13\">excess energy ε<tspan baseline-shift=\"sub\" font-size=\"10\">i</tspan></text>",
+            "<text x=\"{}\" y=\"{}\" {FONT} font-size=\"13\">excess energy ε<tspan baseline-shift=\"sub\" font-size=\"10\">i</tspan> (4πγR0)</text>",
             num(lx0),
             num(y + 4.0)
         );

@@ -69,6 +69,25 @@ fn foam_picture_of_a_relaxed_foam_is_well_formed() {
     assert!(svg.contains("clipPath"));
     assert!(svg.contains("N = 30"));
     assert!(svg.contains("φ = 0.1400"));
+    // Not said to be relaxed: not titled as a Morse–Witten foam.
+    assert!(svg.contains(">Bubble configuration (not relaxed)</text>"));
+    assert!(svg.contains("; not relaxed</text>") && !svg.contains("Morse–Witten foam"));
+    let box_size = format!(
+        "box {:.2} × {:.2} R0",
+        foam.periodic_box().lx(),
+        foam.periodic_box().ly()
+    );
+    assert!(svg.contains(&box_size), "{box_size}");
+    assert!(svg.contains("</tspan> (4πγR0)</text>"), "ε_i has its unit");
+    let relaxed = foam_svg(
+        foam,
+        &FoamPictureOptions {
+            converged: Some(true),
+            ..FoamPictureOptions::default()
+        },
+    );
+    assert!(relaxed.contains(">Morse–Witten foam</text>"));
+    assert!(relaxed.contains("; relaxed, converged</text>"));
     // One line per contact at least; more where a contact crosses an edge.
     assert!(count(&svg, "data-contact=") >= foam.contacts().len());
     write_out("foam.svg", &svg);
@@ -82,10 +101,12 @@ fn foam_picture_of_a_relaxed_foam_is_well_formed() {
             show_forces: false,
             show_energy: false,
             title: Some("a <plain> & simple foam".into()),
+            converged: Some(false),
         },
     );
     assert_well_formed(&plain);
     assert!(plain.contains("a &lt;plain&gt; &amp; simple foam"));
+    assert!(plain.contains("; relaxed, NOT converged</text>"));
     assert_eq!(count(&plain, "data-contact="), 0);
     assert!(!plain.contains("mwfoam-energy"));
 }

@@ -391,10 +391,11 @@ pub fn write_analysis(
     let mut picture = None;
     if let Some(m) = data.picture_member() {
         let path = m.picture.as_ref().expect("picture member has a file");
-        let loaded = io::read_state(path)?;
+        let (loaded, rec) = io::read_state_record(path)?;
         let phi = loaded.foam.liquid_fraction();
         let opts = FoamPictureOptions {
             title: Some(format!("Figure 8 (left): member {} (seed {})", m.k, m.seed)),
+            converged: rec.converged,
             ..FoamPictureOptions::default()
         };
         io::write_atomic(

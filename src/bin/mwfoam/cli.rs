@@ -835,7 +835,8 @@ pub struct RenderArgs {
     /// Do not shade bubbles by their excess energy.
     #[arg(long)]
     pub no_energy: bool,
-    /// Title line (default: "Morse–Witten foam").
+    /// Title line (default: "Morse–Witten foam" for a state the input records as relaxed,
+    /// "Bubble configuration (not relaxed)" otherwise; the line below always says which).
     #[arg(long, value_name = "TEXT")]
     pub title: Option<String>,
     /// Output SVG (`.svg`; any other extension is refused).

@@ -451,6 +451,24 @@ fn beside(picture: &std::path::Path) -> (PathBuf, PathBuf) {
     )
 }
 
+/// Whether the state in `path` was relaxed and converged, as it records it: `converged` of a
+/// JSON state or of an extended XYZ comment line (None: not relaxed, or not recorded).
+fn recorded_converged(path: &std::path::Path) -> Option<bool> {
+    let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+    match ext.as_str() {
+        "json" => io::read_state_record(path).ok()?.1.converged,
+        "xyz" | "extxyz" => {
+            let text = std::fs::read_to_string(path).ok()?;
+            text.lines().nth(1)?.split_whitespace().find_map(|w| {
+                let (k, v) = w.split_once('=')?;
+                k.eq_ignore_ascii_case("converged")
+                    .then(|| matches!(v.trim_matches('"'), "T" | "True" | "true"))
+            })
+        }
+        _ => None,
+    }
+}
+
 pub fn run_render(a: &RenderArgs) -> Result<(), CliError> {
     let (csv, contacts) = beside(&a.output);
     if csv == a.output || contacts == a.output {
@@ -465,6 +483,7 @@ pub fn run_render(a: &RenderArgs) -> Result<(), CliError> {
         show_forces: !a.no_forces,
         show_energy: !a.no_energy,
         title: a.title.clone(),
+        converged: recorded_converged(&a.input.input),
     };
     if let Some(dir) = a.output.parent().filter(|d| !d.as_os_str().is_empty()) {
         ensure_dir(dir)?;
