@@ -1,9 +1,9 @@
 //! Regressions found by the fuzz targets in `fuzz/` (and the property tests), minimised and
 //! written as ordinary tests. Each names the target that found it.
 //!
-//! Sections 1–3 (coincidence grid, wrap, huge stored force) were fixed in commit 5b4e8d5, the
-//! extreme image shift and the null bubble energies (end of section 3) on branch `robust`;
-//! all run in the suite and the comments say what the bug was. A test for a bug that is
+//! Sections 1–3 (coincidence grid, wrap, huge stored force, the extreme image shift and the
+//! null bubble energies) are fixed: all run in the suite (`cargo test --test
+//! fuzz_regressions`) and the comments say what the bug was. A test for a bug that is
 //! reported but not yet fixed is marked `#[ignore = "bug: ..."]` (run them with
 //! `cargo test --test fuzz_regressions -- --ignored`; none at present); remove the `ignore`
 //! with the fix.
