@@ -125,37 +125,42 @@ fn a_sweep_writes_every_state_or_only_the_last_as_xyz() {
     }
 }
 
+/// A two-member ensemble of 12 bubbles, swept 0.16 → 0.15 with a snapshot at 0.155.
+const TINY: [&str; 20] = [
+    "--members",
+    "2",
+    "--n",
+    "12",
+    "--polydispersity",
+    "0.2",
+    "--from",
+    "0.16",
+    "--to",
+    "0.15",
+    "--step",
+    "0.005",
+    "--generate-at",
+    "0.25",
+    "--compress-step",
+    "0.03",
+    "--snapshot",
+    "0.155",
+    "--seed",
+    "5",
+];
+
 #[test]
 fn an_ensemble_writes_the_members_final_states_as_xyz() {
     let dir = Scratch::new("ensemble");
     let out = dir.path("ens");
-    ok(&[
-        "ensemble",
-        "--members",
-        "2",
-        "--n",
-        "12",
-        "--polydispersity",
-        "0.2",
-        "--from",
-        "0.16",
-        "--to",
-        "0.15",
-        "--step",
-        "0.005",
-        "--generate-at",
-        "0.25",
-        "--compress-step",
-        "0.03",
-        "--snapshot",
-        "0.155",
-        "--seed",
-        "5",
-        "--xyz",
-        "each",
-        "-o",
-        s(&out),
-    ]);
+    let ensemble = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["ensemble"];
+        args.extend(TINY);
+        args.extend(["-o", s(out)]);
+        args.extend(extra);
+        ok(&args);
+    };
+    ensemble(&out, &["--xyz", "each"]);
     for k in 0..2 {
         let m = out.join(format!("member_{k}"));
         same_state(&m.join("final.json"));
@@ -163,36 +168,9 @@ fn an_ensemble_writes_the_members_final_states_as_xyz() {
     }
     // Resumed with --xyz final: complete members are skipped, their final state is written.
     let out2 = dir.path("ens2");
-    let base = [
-        "ensemble",
-        "--members",
-        "2",
-        "--n",
-        "12",
-        "--polydispersity",
-        "0.2",
-        "--from",
-        "0.16",
-        "--to",
-        "0.15",
-        "--step",
-        "0.005",
-        "--generate-at",
-        "0.25",
-        "--compress-step",
-        "0.03",
-        "--snapshot",
-        "0.155",
-        "--seed",
-        "5",
-        "-o",
-        s(&out2),
-    ];
-    ok(&base);
+    ensemble(&out2, &[]);
     assert!(!out2.join("member_0/final.xyz").exists());
-    let mut again = base.to_vec();
-    again.extend(["--xyz", "final"]);
-    ok(&again);
+    ensemble(&out2, &["--xyz", "final"]);
     for k in 0..2 {
         let m = out2.join(format!("member_{k}"));
         assert!(!m.join("state_0.1550.xyz").exists());
