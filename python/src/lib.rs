@@ -718,6 +718,31 @@ fn rows_table<'py>(
     let real =
         |f: fn(&study::SweepRow) -> f64| PyArray1::from_vec(py, rows.iter().map(f).collect());
     let count = |f: fn(&study::SweepRow) -> usize| int_array(py, rows.iter().map(f));
+    // The measured columns of a step that reached no state are empty in sweep.csv: NaN
+    // here, so a count column is float wherever such a row is present (as pandas reads the
+    // CSV).
+    let measured = |f: fn(&study::RowState) -> f64| {
+        PyArray1::from_vec(
+            py,
+            rows.iter()
+                .map(|r| r.state.as_ref().map_or(f64::NAN, f))
+                .collect(),
+        )
+        .into_any()
+    };
+    let measured_count = |f: fn(&study::RowState) -> usize| {
+        if rows.iter().all(|r| r.state.is_some()) {
+            int_array(py, rows.iter().filter_map(|r| r.state.as_ref()).map(f))
+        } else {
+            PyArray1::from_vec(
+                py,
+                rows.iter()
+                    .map(|r| r.state.as_ref().map_or(f64::NAN, |s| f(s) as f64))
+                    .collect(),
+            )
+            .into_any()
+        }
+    };
     for name in study::SWEEP_COLUMNS {
         let column = match name {
             "phi" => real(|r| r.phi).into_any(),
@@ -725,16 +750,16 @@ fn rows_table<'py>(
                 PyArray1::from_vec(py, rows.iter().map(|r| r.converged).collect()).into_any()
             }
             "iterations" => count(|r| r.iterations),
-            "max_net_force" => real(|r| r.max_net_force).into_any(),
-            "energy_per_bubble" => real(|r| r.energy_per_bubble).into_any(),
-            "z" => real(|r| r.z).into_any(),
-            "z_nonrattler" => real(|r| r.z_nonrattler).into_any(),
-            "contacts" => count(|r| r.contacts),
-            "added" => count(|r| r.added),
-            "removed" => count(|r| r.removed),
+            "max_net_force" => measured(|s| s.max_net_force),
+            "energy_per_bubble" => measured(|s| s.energy_per_bubble),
+            "z" => measured(|s| s.z),
+            "z_nonrattler" => measured(|s| s.z_nonrattler),
+            "contacts" => measured_count(|s| s.contacts),
+            "added" => measured_count(|s| s.added),
+            "removed" => measured_count(|s| s.removed),
             "wall_s" => real(|r| r.wall_s.unwrap_or(f64::NAN)).into_any(),
-            "z_isostatic" => real(|r| r.z_isostatic).into_any(),
-            "n_rattlers" => count(|r| r.n_rattlers),
+            "z_isostatic" => measured(|s| s.z_isostatic),
+            "n_rattlers" => measured_count(|s| s.n_rattlers),
             "stop" => str_array(py, rows.iter().map(|r| r.stop.clone()))?,
             "reason" => str_array(py, rows.iter().map(|r| r.reason.clone()))?,
             other => {
@@ -767,7 +792,8 @@ fn with_table(py: Python<'_>, e: PyErr, table: &Bound<'_, PyDict>) -> PyResult<P
 ///
 /// Returns the table of every finished step (before and now) as a dict of numpy arrays in
 /// the columns of sweep.csv (`pandas.DataFrame(table)` takes it). A step that does not
-/// converge is a row, not an exception. When `stop` fires, the steps finished so far are
+/// converge is a row, not an exception; a step that reached no state (past the validity
+/// limit) has NaN in its measured columns and no state file. When `stop` fires, the steps finished so far are
 /// returned (the step in progress is abandoned, a rerun redoes it); on Ctrl-C the
 /// `KeyboardInterrupt` propagates with that table as its attribute `table`.
 #[pyfunction]
@@ -949,6 +975,100 @@ fn ensemble<'py>(
     Ok(table)
 }
 
+/// The hexagonal foam of Figure 6a as `mwfoam hexagonal` runs it: a `cols` × `rows`
+/// monodisperse lattice stepped down from the wet limit φc = 1 − π/(2√3) by `step` in
+/// Δφ = φc − φ up to `to`, each step relaxed from the previous one and compared with the
+/// analytic Morse–Witten solution, Princen's exact result and eq. (20). With `out`, also
+/// writes the command line's files there (hexagonal.csv, hexagonal.md, eps_hexagonal.svg,
+/// eps_hexagonal.csv).
+///
+/// Returns the table of every step (dict of numpy arrays, `pandas.DataFrame(table)`) in
+/// the columns of hexagonal.csv: a step that did not converge is a row whose `force`,
+/// `force_spread`, `energy_per_bubble` and deviations are NaN (it has no equilibrium), as
+/// are `force_analytic` and `energy_morse_witten` past the validity limit (Δφ ≈ 0.02937).
+/// On `stop` or Ctrl-C the study ends at its next iteration with nothing written, raising
+/// `RuntimeError` resp. `KeyboardInterrupt`.
+#[pyfunction]
+#[pyo3(signature = (out=None, cols=6, rows=6, step=0.001, to=0.03, scheme=None, tolerance=None, max_iterations=None, threads=None, stop=None))]
+#[allow(clippy::too_many_arguments)]
+fn hexagonal<'py>(
+    py: Python<'py>,
+    out: Option<PathBuf>,
+    cols: usize,
+    rows: usize,
+    step: f64,
+    to: f64,
+    scheme: Option<&str>,
+    tolerance: Option<f64>,
+    max_iterations: Option<usize>,
+    threads: Option<usize>,
+    stop: Option<PyRef<'py, Stop>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let spec = study::HexagonalSpec {
+        cols,
+        rows,
+        step,
+        to,
+        params: solver_params(scheme, tolerance, max_iterations)?,
+    };
+    spec.check().map_err(study_error)?;
+    let stop = token(stop.as_deref());
+    let (result, raised) = run_watched(py, &stop, || {
+        on_threads(threads, || match &out {
+            Some(dir) => study::run_hexagonal(&spec, dir, &stop, &mut ()).map(|o| o.rows),
+            None => study::hexagonal::hexagonal_steps(&spec, &stop, &mut ()),
+        })
+    });
+    if let Some(e) = raised {
+        return Err(e);
+    }
+    let steps = result?.map_err(|e| match e {
+        study::StudyError::Stopped(cause) => {
+            PyRuntimeError::new_err(format!("hexagonal: {cause}; nothing was written"))
+        }
+        e => study_error(e),
+    })?;
+    let t = PyDict::new(py);
+    let real = |f: &dyn Fn(&study::HexagonalRow) -> Option<f64>| {
+        PyArray1::from_vec(py, steps.iter().map(|r| f(r).unwrap_or(f64::NAN)).collect())
+            .into_any()
+    };
+    for name in study::hexagonal::HEXAGONAL_COLUMNS {
+        let column = match name {
+            "dphi" => real(&|r| Some(r.dphi)),
+            "phi" => real(&|r| Some(r.phi)),
+            "converged" => {
+                PyArray1::from_vec(py, steps.iter().map(|r| r.converged).collect()).into_any()
+            }
+            "stop" => str_array(py, steps.iter().map(|r| r.stop.code().to_string()))?,
+            "iterations" => int_array(py, steps.iter().map(|r| r.iterations)),
+            "contacts" => {
+                if steps.iter().all(|r| r.contacts.is_some()) {
+                    int_array(py, steps.iter().filter_map(|r| r.contacts))
+                } else {
+                    real(&|r| r.contacts.map(|c| c as f64))
+                }
+            }
+            "force" => real(&|r| r.force),
+            "force_spread" => real(&|r| r.force_spread),
+            "energy_per_bubble" => real(&|r| r.energy_per_bubble),
+            "force_analytic" => real(&|r| r.force_analytic),
+            "energy_morse_witten" => real(&|r| r.energy_morse_witten),
+            "energy_princen" => real(&|r| Some(r.energy_princen)),
+            "energy_eq20" => real(&|r| Some(r.energy_eq20)),
+            "rel_dev_morse_witten" => real(&|r| r.rel_dev_morse_witten()),
+            "rel_dev_princen" => real(&|r| r.rel_dev_princen()),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "hexagonal column {other:?} is not known to this mwfoam package"
+                )))
+            }
+        };
+        t.set_item(name, column)?;
+    }
+    Ok(t)
+}
+
 #[pymodule]
 fn _mwfoam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyFoam>()?;
@@ -958,6 +1078,7 @@ fn _mwfoam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(generate, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(ensemble, m)?)?;
+    m.add_function(wrap_pyfunction!(hexagonal, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

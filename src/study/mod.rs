@@ -13,7 +13,9 @@
 //! Modules, each depending only on those before it: [`stop`], [`files`], [`rows`]
 //! (one relaxation and its typed table row), [`sweep`], [`ensemble`] (settings, seeds,
 //! the directory layout, the parallel run), [`collect`] (ensembles read back, merge),
-//! [`report`] (the analysis).
+//! [`report`] (the analysis), [`demo`] (the README's main job: an ensemble and its
+//! analysis compared with the paper), [`hexagonal`] (the hexagonal foam of Figure 6a against its
+//! references), [`two_bubble`] (two bubbles of Figure 3 against eq. 9).
 //!
 //! ```no_run
 //! use mwfoam::study::{self, EnsembleRequest, EnsembleSettings, Stop};
@@ -29,20 +31,27 @@
 //! ```
 
 pub mod collect;
+pub mod demo;
 pub mod ensemble;
 pub mod files;
+pub mod hexagonal;
 pub mod report;
 pub mod rows;
 pub mod stop;
 pub mod sweep;
+pub mod two_bubble;
 
 pub use collect::{load, merge, EnsembleData, MemberData};
+pub use demo::DemoSpec;
 pub use ensemble::{
     member_seed, run_ensemble, EnsembleObserver, EnsembleRequest, EnsembleSettings,
     EnsembleSummary, MemberOutcome, Shard,
 };
+pub use hexagonal::{
+    run_hexagonal, HexagonalObserver, HexagonalOutcome, HexagonalRow, HexagonalSpec,
+};
 pub use report::{write_analysis, AnalysisOutcome, AnalysisSettings};
-pub use rows::{Step, SweepRow, SWEEP_COLUMNS};
+pub use rows::{Reached, RowState, Step, SweepRow, SWEEP_COLUMNS};
 pub use stop::{Stop, StopCause};
 pub use sweep::{
     phi_grid, run_sweep, Invocation, SweepObserver, SweepSpec, SweepStart, SweepSummary,

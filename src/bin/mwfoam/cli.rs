@@ -200,10 +200,22 @@ impl Command {
             }
             Command::Sweep(a) => {
                 check_step(a.from, a.to, a.step)?;
+                let phis = mwfoam::study::phi_grid(a.from, a.to, a.step).map_err(text)?;
+                mwfoam::study::sweep::check_state_names(&phis, a.step).map_err(text)?;
                 check_input_outside(&a.input.input, &a.output)?;
             }
             Command::Ensemble(a) => {
                 check_step(a.from, a.to, a.step)?;
+                mwfoam::study::EnsembleSettings::new(&crate::ensemble::request_from_args(a))
+                    .map_err(text)?;
+                if let Some(s) = a.shard.filter(|s| a.analyse && s.count > 1) {
+                    return Err(format!(
+                        "--analyse with --shard {}/{}: a shard is not the whole ensemble; run \
+                         `mwfoam merge` on all the shards instead (it analyses the joined \
+                         ensemble)",
+                        s.index, s.count
+                    ));
+                }
                 a.analysis.check()?;
             }
             Command::Merge(a) => a.analysis.check()?,
@@ -212,6 +224,11 @@ impl Command {
         }
         Ok(())
     }
+}
+
+/// A library error as the sentence [`Command::check`] reports.
+fn text(e: mwfoam::study::StudyError) -> String {
+    e.to_string()
 }
 
 /// A sweep from `from` to `to` (different) needs a step no longer than the range: a longer
@@ -467,13 +484,16 @@ Writes into DIR (created if needed), each file atomically:
   sweep.csv            one row per step: phi, converged, iterations, max_net_force,
                        energy_per_bubble, z, z_nonrattler, contacts, added, removed, wall_s,
                        then z_isostatic, n_rattlers, stop, reason (rewritten after every
-                       step, so it is always complete on disk)
-  state_<phi>.json     the JSON state of every step (phi with 4 decimals)
-  state_<phi>.xyz      with --xyz each (every step) or --xyz final (the last): the state as
-                       extended XYZ for OVITO and ASE
+                       step, so it is always complete on disk); the measured cells are
+                       empty for a step that reached no state
+  state_<phi>.json     the JSON state of every step that reached one (phi with 4 decimals)
+  state_<phi>.xyz      with --xyz each (every state) or --xyz final (the last step's): the
+                       state as extended XYZ for OVITO and ASE
   sweep.json           the settings, input fingerprint, seed and command line of the run
 Progress: one line per step on stderr, and every 15 s within a long step. A step that does not converge is recorded (converged =
-false, stop, reason) and the sweep goes on from the state it reached. Every step starts
+false, stop, reason) and the sweep goes on from the state it reached; a step that reached no
+state (past the validity limit) writes none and the next step starts from the last state
+reached (docs/formats.md, sweep.csv). Every step starts
 from the state exactly as written in its state_<phi>.json.
 
 Interrupting and resuming: on SIGINT (Ctrl-C), SIGTERM or at --max-walltime the relaxation
@@ -1001,12 +1021,17 @@ the paper's scheme at N = 1000 (several minutes). A signal ends it at once (no f
 Example:
   mwfoam bench -o bench
   mwfoam bench --full --threads 1 -o bench-full
+  mwfoam bench --large --only packed/100000/ -o bench-large
   mwfoam bench --only hexagonal/ -o bench-hexagonal"
 )]
 pub struct BenchArgs {
     /// The full suite (adds 10⁴-bubble relaxations and the paper's scheme at N = 1000).
     #[arg(long)]
     pub full: bool,
+    /// Add the 10⁵-bubble jammed relaxation (fire, 1e-4 γ, from the packed start): a long
+    /// run, about half an hour on 2 cores.
+    #[arg(long)]
+    pub large: bool,
     /// Only the cases whose name contains TEXT (e.g. `hexagonal/fire`, `packed/1000/`).
     #[arg(long, value_name = "TEXT")]
     pub only: Option<String>,

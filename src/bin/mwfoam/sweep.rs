@@ -74,16 +74,16 @@ pub fn progress_line(step: &Step) -> String {
     } else {
         format!("NOT converged ({})", r.stop.code())
     };
-    if r.kept_start {
+    let Some(m) = &step.reached else {
         return format!(
             "φ = {:.4}  {status}  no state could be solved ({} overlap-separating steps), \
-             the start is kept  {:.2} s",
+             the start is kept: nothing is measured or written at this φ  {:.2} s",
             step.phi, r.iterations, step.wall_s
         );
-    }
+    };
     format!(
         "φ = {:.4}  {status}  iterations {}  ε = {:.4e}  Z = {:.3}  max net force {:.2e}  {:.2} s",
-        step.phi, r.iterations, step.energy, step.coord.z, r.max_net_force, step.wall_s
+        step.phi, r.iterations, m.energy, m.coord.z, r.max_net_force, step.wall_s
     )
 }
 
@@ -136,13 +136,14 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
             message: format!(
                 "relax stopped after {} iterations at φ = {} (max net force {:.3e} γ){via}; \
                  the state reached is in {} (converged = false, stop = interrupted); `mwfoam \
-                 relax {} --phi {} -o …` continues from it",
+                 relax {} --phi {} -o {}` continues from it",
                 r.iterations,
                 walk.phi,
                 r.max_net_force,
                 a.output.display(),
                 a.output.display(),
-                a.phi
+                a.phi,
+                a.output.display()
             ),
         });
     }
@@ -195,13 +196,19 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
                 walk.phi
             );
         } else if a.phi <= PACKED_HINT_PHI - 0.01 + 1e-9 {
+            // The generate command for a foam like this one: its size, its polydispersity
+            // and, when the input records it, its seed.
+            let seed = seed.map_or(String::new(), |s| format!(" --seed {s}"));
             log!(
                 "relax: the start's own overlaps at φ = {} are beyond what eq. (10) allows (as \
                  for some `generate --packed` starts below φ = 0.13). Make the foam at \
-                 {PACKED_HINT_PHI} and step down: `mwfoam generate … --phi {PACKED_HINT_PHI} \
-                 --packed -o start.xyz`, `mwfoam relax start.xyz --phi {PACKED_HINT_PHI} -o \
-                 s.json`, `mwfoam sweep s.json --from {:.2} --to {} --step 0.01 -o DIR`",
+                 {PACKED_HINT_PHI} and step down: `mwfoam generate --n {} --polydispersity {}{seed} \
+                 --phi {PACKED_HINT_PHI} --packed -o start.xyz`, `mwfoam relax start.xyz --phi \
+                 {PACKED_HINT_PHI} -o s.json`, `mwfoam sweep s.json --from {:.2} --to {} --step \
+                 0.01 -o sweep`",
                 a.phi,
+                foam.len(),
+                crate::util::round_text((foam.bubbles().polydispersity_cv() * 1e4).round() / 1e4),
                 PACKED_HINT_PHI - 0.01,
                 a.phi
             );
@@ -229,13 +236,16 @@ impl SweepObserver for SweepMessages<'_> {
     fn start(&mut self, b: &SweepBegin) {
         log!("{}", self.header);
         print_warnings(b.warnings);
-        if let Some(state) = b.resume_from {
+        if b.done > 0 {
             log!(
                 "sweep: resuming: {} of {} steps already finished in {}; going on from {}",
                 b.done,
                 b.total,
                 self.dir.display(),
-                state.display()
+                b.resume_from
+                    .map_or("the input (no finished step reached a state)".into(), |p| {
+                        p.display().to_string()
+                    })
             );
         }
     }
@@ -301,15 +311,27 @@ pub fn run_sweep_command(a: &SweepArgs) -> Result<(), CliError> {
         Some(XyzStates::Final) if finished == total => &spec.phis[total - 1..],
         _ => &[],
     };
-    for &phi in xyz_of {
-        write_xyz_beside(&a.output.join(state_name(phi)))?;
+    // A step that reached no state has no JSON, so no XYZ either.
+    for json in xyz_of.iter().map(|&phi| a.output.join(state_name(phi))) {
+        if json.is_file() {
+            write_xyz_beside(&json)?;
+        }
     }
     if let Some(cause) = summary.stopped {
-        let last = match finished {
-            0 => "no step is finished yet".to_string(),
-            k => format!(
+        let rows = summary.rows();
+        let last = match (finished, rows.iter().rposition(|r| r.state.is_some())) {
+            (0, _) => "no step is finished yet".to_string(),
+            (k, Some(j)) if j + 1 == k => format!(
                 "sweep.csv and the states up to {} are complete",
-                state_name(spec.phis[k - 1])
+                state_name(spec.phis[j])
+            ),
+            (k, reached) => format!(
+                "sweep.csv is complete up to φ = {}, {}",
+                spec.phis[k - 1],
+                reached.map_or("no step reached a state".to_string(), |j| format!(
+                    "the last state reached is {}",
+                    state_name(spec.phis[j])
+                ))
             ),
         };
         return Err(CliError::Stopped {
