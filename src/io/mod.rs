@@ -52,7 +52,10 @@ pub use state::{
     ParamsRecord, StateRecord, MAX_IMAGE_SHIFT, STATE_SCHEMA,
 };
 pub use text::{parse_text, read_text};
-pub use xyz::{format_state_xyz, format_xyz, parse_xyz, read_xyz, write_state_xyz, write_xyz};
+pub use xyz::{
+    format_state_xyz, format_xyz, parse_xyz, parse_xyz_seed, read_xyz, read_xyz_seed,
+    write_state_xyz, write_xyz,
+};
 
 use crate::bubbles::Bubbles;
 use crate::contacts::ContactStore;

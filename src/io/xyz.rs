@@ -195,6 +195,28 @@ pub fn format_state_xyz(
     Ok(out)
 }
 
+/// The `seed=` value of an extended XYZ file's comment line (line 2), as `mwfoam generate`
+/// writes it: None without one (or with one that is not an unsigned integer). The comment
+/// line is read as [`read_xyz`] reads it (keys case-insensitive, values bare or quoted).
+pub fn read_xyz_seed(path: &Path) -> Result<Option<u64>, IoError> {
+    parse_xyz_seed(&read_to_string(path)?, path)
+}
+
+/// What [`read_xyz_seed`] does with the file's text; `path` names the file in errors.
+pub fn parse_xyz_seed(text: &str, path: &Path) -> Result<Option<u64>, IoError> {
+    let Some((line, comment)) = numbered_lines(strip_bom(text)).nth(1) else {
+        return Ok(None);
+    };
+    let pairs = comment_pairs(comment, &Location::line(path, line))?;
+    Ok(pairs.into_iter().find_map(|(k, v)| {
+        if k.eq_ignore_ascii_case("seed") {
+            v?.parse().ok()
+        } else {
+            None
+        }
+    }))
+}
+
 /// The key=value pairs of a comment line (bare words have no value).
 fn comment_pairs(line: &str, at: &Location) -> Result<Vec<(String, Option<String>)>, IoError> {
     let chars: Vec<char> = line.chars().collect();
@@ -607,4 +629,22 @@ pub fn parse_xyz(text: &str, path: &Path) -> Result<Loaded, IoError> {
             warnings,
         },
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seed_of_the_comment_line_bare_quoted_or_absent() {
+        let p = Path::new("t.xyz");
+        let seed = |comment: &str| parse_xyz_seed(&format!("1\n{comment}\nX 0 0 0 1\n"), p);
+        assert_eq!(seed("pbc=\"T T F\" seed=42 phi=0.1").unwrap(), Some(42));
+        assert_eq!(seed("SEED=\"7\"").unwrap(), Some(7));
+        // A `seed=` inside another quoted value is not the file's seed.
+        assert_eq!(seed("command=\"x seed=5\"").unwrap(), None);
+        assert_eq!(seed("seed=-3 phi=0.1").unwrap(), None);
+        assert_eq!(parse_xyz_seed("1\n", p).unwrap(), None);
+        assert!(seed("command=\"unterminated").is_err());
+    }
 }

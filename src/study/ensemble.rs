@@ -530,6 +530,24 @@ impl EnsembleSummary {
     pub fn complete(&self) -> bool {
         self.failed.is_empty() && self.stopped.is_none()
     }
+
+    /// Sweep steps of the members run now: (converged, all).
+    pub fn steps_converged(&self) -> (usize, usize) {
+        let converged = self.run.iter().map(|m| m.converged).sum();
+        let steps = self.run.iter().map(|m| m.steps).sum();
+        (converged, steps)
+    }
+
+    /// Mean, standard deviation and count of the jamming packing fraction 1 − φ_c over the
+    /// members run now that have a fit (None: none has).
+    pub fn packing_fraction_stats(&self) -> Option<jamming::Stats> {
+        let packings: Vec<f64> = self
+            .run
+            .iter()
+            .filter_map(|m| m.phi_c.map(|f| f.packing_fraction()))
+            .collect();
+        jamming::stats(&packings)
+    }
 }
 
 /// Run (or resume) the members of `shard` (all without one) into `dir` on the current

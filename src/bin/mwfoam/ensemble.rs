@@ -7,7 +7,6 @@ use crate::cli::EnsembleArgs;
 use crate::sweep::solver_params;
 use crate::util::{command_line, resume_hint, thread_pool, CliError, Stop};
 use indicatif::{ProgressBar, ProgressStyle};
-use mwfoam::jamming;
 use mwfoam::study::ensemble::EnsembleBegin;
 use mwfoam::study::{
     self, run_ensemble, EnsembleObserver, EnsembleRequest, EnsembleSettings, EnsembleSummary,
@@ -206,14 +205,8 @@ impl EnsembleObserver for EnsembleMessages {
 
 /// One sentence about a run.
 pub fn summary_line(s: &EnsembleSummary) -> String {
-    let steps: usize = s.run.iter().map(|m| m.steps).sum();
-    let conv: usize = s.run.iter().map(|m| m.converged).sum();
-    let packings: Vec<f64> = s
-        .run
-        .iter()
-        .filter_map(|m| m.phi_c.map(|f| f.packing_fraction()))
-        .collect();
-    let fit = match jamming::stats(&packings) {
+    let (conv, steps) = s.steps_converged();
+    let fit = match s.packing_fraction_stats() {
         Some(p) => format!(
             "; jamming packing fraction {:.4} ± {:.4} (std over the {} members run with a fit)",
             p.mean, p.std, p.count

@@ -5,7 +5,7 @@
 use crate::cli::{InputArgs, RelaxArgs, SolveArgs, SweepArgs};
 use crate::util::{
     command_line, ensure_dir, print_warnings, reproducible_command_line, resume_hint, thread_pool,
-    xyz_seed, CliError, Stop, Watch,
+    CliError, Stop, Watch,
 };
 use mwfoam::analysis;
 use mwfoam::foam::Foam;
@@ -35,7 +35,7 @@ pub fn read_input(a: &InputArgs) -> Result<Input, CliError> {
     } else {
         let loaded = io::read_input(path, box_sides)?;
         let seed = if is(&["xyz", "extxyz"]) {
-            xyz_seed(path)
+            io::read_xyz_seed(path)?
         } else {
             None
         };

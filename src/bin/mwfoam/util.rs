@@ -426,20 +426,6 @@ pub fn ensure_dir(dir: &Path) -> Result<(), CliError> {
     })
 }
 
-/// The `seed=` value of an extended XYZ comment line (line 2), if any (as `generate` writes).
-pub fn xyz_seed(path: &Path) -> Option<u64> {
-    let text = std::fs::read_to_string(path).ok()?;
-    let comment = text.lines().nth(1)?;
-    comment.split_whitespace().find_map(|w| {
-        let (k, v) = w.split_once('=')?;
-        if k.eq_ignore_ascii_case("seed") {
-            v.trim_matches('"').parse().ok()
-        } else {
-            None
-        }
-    })
-}
-
 /// Write one line to stderr. Errors are ignored: with stderr a pipe whose reader has gone
 /// (`mwfoam … 2>&1 | head`: EPIPE, since Rust ignores SIGPIPE), a full disk or a closed
 /// descriptor there is nowhere left to report them, and a lost log line must never stop or
