@@ -55,9 +55,7 @@ impl BenchSpec {
     }
 
     fn runs(&self, name: &str) -> bool {
-        self.only
-            .as_ref()
-            .is_none_or(|o| name.contains(o.as_str()))
+        self.only.as_ref().is_none_or(|o| name.contains(o.as_str()))
     }
 }
 
