@@ -15,7 +15,7 @@
 //! the directory layout, the parallel run), [`collect`] (ensembles read back, merge),
 //! [`report`] (the analysis), [`demo`] (the README's main job: an ensemble and its
 //! analysis compared with the paper), [`hexagonal`] (the hexagonal foam of Figure 6a against its
-//! references), [`two_bubble`] (two bubbles of Figure 3 against eq. 9), [`bench`] (the
+//! references), [`two_bubble`] (two bubbles of Figure 3 against eq. 9), [`bench`](mod@bench) (the
 //! seeded suite of run time against error of `mwfoam bench`).
 //!
 //! ```no_run
