@@ -13,10 +13,6 @@ use crate::space::PeriodicBox;
 use rayon::prelude::*;
 use std::ops::Range;
 
-/// The smallest store whose geometry is refreshed on the thread pool: each contact is
-/// computed alone, so the bits are the same either way.
-const PARALLEL_MIN_CONTACTS: usize = 1 << 15;
-
 /// Which end of a contact a slot belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Side {
@@ -184,7 +180,9 @@ impl ContactStore {
             *distance = len;
             *normal = d / len;
         };
-        if i.len() >= PARALLEL_MIN_CONTACTS {
+        // On the pool for the foams whose force solves use it; each contact is computed
+        // alone, so the bits are the same either way.
+        if positions.len() >= crate::solver::forces::THREADS_MIN_BUBBLES {
             self.distance
                 .par_iter_mut()
                 .zip(self.normal.par_iter_mut())

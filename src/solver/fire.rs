@@ -27,7 +27,9 @@
 //! rearrangement under way, a barely jammed foam with floppy bubbles), it is tried again only
 //! after FIRE has reduced the largest net force tenfold.
 
-use super::forces::{ForceSolveFailure, ForceSolveSettings, ForceSolveWork, ForceSolver};
+use super::forces::{
+    ForceSolveFailure, ForceSolveSettings, ForceSolveWork, ForceSolver, THREADS_MIN_BUBBLES,
+};
 use super::newton::NewtonStep;
 use super::{stop_asked, Control, Progress, SchemeOutcome, SolverParams, StopReason};
 use crate::contacts::ContactStore;
@@ -98,7 +100,7 @@ impl ForceState {
                 select_candidates(&self.bx, pos, &self.radii, &bulge, pairs, previous, trend)
             };
             let pairs = self.list.pairs();
-            let picked: Vec<Vec<Picked>> = if pairs.len() >= PARALLEL_MIN_PAIRS {
+            let picked: Vec<Vec<Picked>> = if n >= THREADS_MIN_BUBBLES {
                 pairs.par_chunks(PAIRS_PER_TASK).map(select).collect()
             } else {
                 vec![select(pairs)]
@@ -146,10 +148,9 @@ impl ForceState {
     }
 }
 
-/// Neighbour pairs per parallel task of the candidate selection, and the smallest list that
-/// is split: each pair is judged alone, so the candidates do not depend on the split.
+/// Neighbour pairs per parallel task of the candidate selection (foams whose force solves use
+/// the pool): each pair is judged alone, so the candidates do not depend on the split.
 const PAIRS_PER_TASK: usize = 8192;
-const PARALLEL_MIN_PAIRS: usize = 4 * PAIRS_PER_TASK;
 
 /// A candidate pair, its warm-start force, and its index in the previous store (or
 /// `u32::MAX`).

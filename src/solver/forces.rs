@@ -585,7 +585,7 @@ const RUNS_MIN_BUBBLES: usize = 8 * BUBBLES_PER_TASK;
 /// on the 2-core machine of BENCHMARKS.md ("Threads"), 1000 FIRE steps of a 10⁴-bubble foam
 /// took 6.8 s on one thread and 7.6–8.5 s on two, 2·10⁴ bubbles broke even, and 3·10⁴,
 /// 5·10⁴ and 10⁵ bubbles took 0.83, 0.75 and 0.64 of the one-thread time.
-const THREADS_MIN_BUBBLES: usize = 16 * BUBBLES_PER_TASK;
+pub(crate) const THREADS_MIN_BUBBLES: usize = 16 * BUBBLES_PER_TASK;
 /// Slots or contacts per parallel task of the element-wise loops.
 const ELEMENTS_PER_TASK: usize = 8192;
 

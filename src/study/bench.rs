@@ -237,7 +237,8 @@ fn packed_cases(
     for n in sizes {
         let mut cases: Vec<(Scheme, f64)> = vec![(Scheme::Fire, 1e-4)];
         if n < 100_000 {
-            // Newton's sparse LU at 10⁵ bubbles needs gigabytes: fire only there.
+            // Newton's sparse LU took 602 MB at 10⁴ bubbles (BENCHMARKS.md, "Whole
+            // relaxations"), gigabytes at 10⁵: fire only there.
             cases.push((Scheme::Newton, 1e-4));
         }
         if n == 1000 {
