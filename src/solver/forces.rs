@@ -31,7 +31,7 @@
 // The per-contact vectors are parallel structure-of-arrays, indexed together by contact.
 #![allow(clippy::needless_range_loop)]
 
-use crate::contacts::{ContactStore, Side};
+use crate::contacts::ContactStore;
 use crate::math::Real;
 use crate::math::Vec2;
 use crate::morse_witten::{g_from_angle, quadratic_coefficient};
@@ -531,28 +531,48 @@ impl ForceSolver {
         );
     }
 
-    /// x_ij and x_ji of eq. (10) from the current forces.
-    fn write_deformations(&self, cs: &mut ContactStore) {
-        for bubble in 0..cs.n_bubbles_indexed() {
-            let slots = cs.slots_of(bubble);
-            let deg = slots.len();
-            let blk = self.blocks.of(bubble);
-            for (row, s) in slots.clone().enumerate() {
-                let mut linear = 0.0;
-                for (col, t) in slots.clone().enumerate() {
-                    linear += blk[row * deg + col] * cs.force[cs.slot_contact(t)];
-                }
-                let c = cs.slot_contact(s);
-                let r_self = self.radius[bubble];
-                let r_partner = self.radius[cs.slot_partner(s)];
-                let fc = cs.force[c];
-                let x = linear - quadratic_coefficient(r_self, r_partner) * fc * fc;
-                match cs.slot_side(s) {
-                    Side::I => cs.x_ij[c] = x,
-                    Side::J => cs.x_ji[c] = x,
+    /// x_ij and x_ji of eq. (10) from the current forces: each slot's row of its bubble's
+    /// block times the forces, less the quadratic term, then copied to its contact.
+    fn write_deformations(&mut self, cs: &mut ContactStore) {
+        let parallel = Split::for_bubbles(cs.n_bubbles_indexed()).threads;
+        let mut slot_x = std::mem::take(&mut self.blocks.slot_out);
+        let (mut x_ij, mut x_ji) = (std::mem::take(&mut cs.x_ij), std::mem::take(&mut cs.x_ji));
+        slot_x.resize(2 * cs.len(), 0.0);
+        let (blocks, radius, store) = (&self.blocks, &self.radius, &*cs);
+        let rows = |bubbles: Range<usize>, out: &mut [Real]| {
+            let first = store.slots_of(bubbles.start).start;
+            for bubble in bubbles {
+                let slots = store.slots_of(bubble);
+                let deg = slots.len();
+                let blk = blocks.of(bubble);
+                for (row, s) in slots.clone().enumerate() {
+                    let mut linear = 0.0;
+                    for (col, t) in slots.clone().enumerate() {
+                        linear += blk[row * deg + col] * store.force[store.slot_contact(t)];
+                    }
+                    let r_partner = radius[store.slot_partner(s)];
+                    let fc = store.force[store.slot_contact(s)];
+                    out[s - first] =
+                        linear - quadratic_coefficient(radius[bubble], r_partner) * fc * fc;
                 }
             }
+        };
+        for_bubble_chunks(&mut slot_x, &blocks.current.slot_offset, parallel, rows);
+        let copy = |(c, (x_ij, x_ji)): (usize, (&mut Real, &mut Real))| {
+            let [si, sj] = store.slots_of_contact(c);
+            (*x_ij, *x_ji) = (slot_x[si], slot_x[sj]);
+        };
+        if parallel {
+            x_ij.par_iter_mut()
+                .zip(x_ji.par_iter_mut())
+                .with_min_len(ELEMENTS_PER_TASK)
+                .enumerate()
+                .for_each(copy);
+        } else {
+            x_ij.iter_mut().zip(x_ji.iter_mut()).enumerate().for_each(copy);
         }
+        (cs.x_ij, cs.x_ji) = (x_ij, x_ji);
+        self.blocks.slot_out = slot_x;
     }
 }
 
