@@ -194,6 +194,7 @@ impl ForceSolver {
             self.b.extend((0..m).map(b));
             self.diag_a.extend((0..m).map(diag_a));
         }
+        // Only sized: a solve writes every entry of these before it reads one.
         for v in [
             &mut self.af,
             &mut self.s,
@@ -202,12 +203,9 @@ impl ForceSolver {
             &mut self.trial,
             &mut self.trial_af,
         ] {
-            v.clear();
             v.resize(m, 0.0);
         }
-        self.free.clear();
         self.free.resize(m, true);
-        self.cg.clear();
         self.cg.resize(m, CgEntry::default());
     }
 
@@ -515,8 +513,7 @@ impl ForceSolver {
         result
     }
 
-    /// The CG search direction p ← z + β p (β = 0: the first, p = z; p is finite, so 0 · p
-    /// adds nothing).
+    /// The CG search direction p ← z + β p (β = 0: the first, p = z, whatever p held).
     fn next_direction(&mut self, beta: Real, par: Split) {
         let cg = &self.cg;
         reduce_runs(
@@ -524,7 +521,8 @@ impl ForceSolver {
             &mut self.p,
             |first, run| {
                 for (k, p) in run.iter_mut().enumerate() {
-                    *p = cg[first + k].z + beta * *p;
+                    let z = cg[first + k].z;
+                    *p = if beta == 0.0 { z } else { z + beta * *p };
                 }
             },
             |(), ()| (),
