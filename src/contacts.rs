@@ -68,21 +68,6 @@ impl ContactStore {
         Self::default()
     }
 
-    /// An empty store with room for `m` contacts, so that `m` pushes do not reallocate.
-    pub fn with_capacity(m: usize) -> Self {
-        Self {
-            i: Vec::with_capacity(m),
-            j: Vec::with_capacity(m),
-            shift: Vec::with_capacity(m),
-            normal: Vec::with_capacity(m),
-            distance: Vec::with_capacity(m),
-            force: Vec::with_capacity(m),
-            x_ij: Vec::with_capacity(m),
-            x_ji: Vec::with_capacity(m),
-            ..Self::default()
-        }
-    }
-
     /// Number of contacts.
     pub fn len(&self) -> usize {
         self.i.len()
@@ -113,6 +98,28 @@ impl ContactStore {
     #[inline]
     pub fn key(&self, c: usize) -> ContactKey {
         canonical_key(self.i[c], self.j[c], self.shift[c])
+    }
+
+    /// A store of the contacts (i\[c\], j\[c\], shift\[c\]) with forces `force` and zero
+    /// deformations: [`Self::push`] of each in turn, without the pushes. Geometry and the
+    /// per-bubble view are stale until [`Self::refresh_geometry`] and [`Self::index`].
+    pub fn from_columns(i: Vec<u32>, j: Vec<u32>, shift: Vec<IVec2>, force: Vec<Real>) -> Self {
+        let m = i.len();
+        assert!(
+            j.len() == m && shift.len() == m && force.len() == m,
+            "columns of one length"
+        );
+        Self {
+            i,
+            j,
+            shift,
+            normal: vec![Vec2::ZERO; m],
+            distance: vec![0.0; m],
+            force,
+            x_ij: vec![0.0; m],
+            x_ji: vec![0.0; m],
+            ..Self::default()
+        }
     }
 
     /// Append a contact with the given force and zero deformations. Geometry and the

@@ -32,7 +32,7 @@ use super::forces::{
 };
 use super::newton::NewtonStep;
 use super::{stop_asked, Control, Progress, SchemeOutcome, SolverParams, StopReason};
-use crate::contacts::ContactStore;
+use crate::contacts::{ContactStore, Side};
 use crate::foam::Foam;
 use crate::grid::{CandidatePair, NeighbourList};
 use crate::math::{Real, Vec2};
@@ -92,23 +92,23 @@ impl ForceState {
         for _attempt in 0..8 {
             let margin = 2.0 * bulge.iter().copied().fold(0.0, Real::max) + CANDIDATE_SKIN;
             self.list.update(&self.bx, pos, &self.radii, margin);
-            // Room for the last step's candidates and a few more: no reallocation while
-            // pushing (at 10⁵ bubbles the growth copies were ~2 % of a step).
-            let mut cand = ContactStore::with_capacity(previous.len() + previous.len() / 16 + 16);
-            self.matched.clear();
             let select = |pairs: &[CandidatePair]| {
                 select_candidates(&self.bx, pos, &self.radii, &bulge, pairs, previous, trend)
             };
             let pairs = self.list.pairs();
-            let picked: Vec<Vec<Picked>> = if n >= THREADS_MIN_BUBBLES {
+            let parallel = n >= THREADS_MIN_BUBBLES;
+            let picked: Vec<Vec<Picked>> = if parallel {
                 pairs.par_chunks(PAIRS_PER_TASK).map(select).collect()
             } else {
                 vec![select(pairs)]
             };
-            for p in picked.iter().flatten() {
-                self.matched.push(p.matched);
-                cand.push(p.pair.i, p.pair.j, p.pair.shift, p.force);
-            }
+            let mut cand = ContactStore::from_columns(
+                picked_column(&picked, parallel, |p| p.pair.i),
+                picked_column(&picked, parallel, |p| p.pair.j),
+                picked_column(&picked, parallel, |p| p.pair.shift),
+                picked_column(&picked, parallel, |p| p.force),
+            );
+            self.matched = picked_column(&picked, parallel, |p| p.matched);
             cand.refresh_geometry(&self.bx, pos);
             cand.index(n);
             self.solver
@@ -158,6 +158,18 @@ struct Picked {
     pair: CandidatePair,
     force: Real,
     matched: u32,
+}
+
+/// One field of every picked candidate, in order (the chunks one after the other).
+fn picked_column<T: Send>(picked: &[Vec<Picked>], parallel: bool, of: fn(&Picked) -> T) -> Vec<T> {
+    if parallel {
+        picked
+            .par_iter()
+            .flat_map_iter(|v| v.iter().map(of))
+            .collect()
+    } else {
+        picked.iter().flatten().map(of).collect()
+    }
 }
 
 /// The pairs of `pairs` (sorted by key) close enough to touch given the bulge bounds, each
@@ -219,24 +231,50 @@ fn select_candidates(
 /// Outward bulge bound B_b = R_b G_MAX Σ F⁺ / 2π of every bubble.
 fn bulges(cs: &ContactStore, radii: &[Real], n: usize) -> Vec<Real> {
     let mut sum = vec![0.0; n];
-    for c in 0..cs.len() {
-        let f = cs.force[c].max(0.0);
-        sum[cs.i[c] as usize] += f;
-        sum[cs.j[c] as usize] += f;
-    }
+    per_bubble_sums(cs, &mut sum, |c, _| cs.force[c].max(0.0));
     sum.iter()
         .zip(radii)
         .map(|(s, r)| r * G_MAX * s / (2.0 * PI))
         .collect()
 }
 
+/// The net force of eq. (13) on every bubble: Σ ∓F_c n_c over its contacts.
 fn net_forces(cs: &ContactStore, n: usize, out: &mut Vec<Vec2>) {
     out.clear();
     out.resize(n, Vec2::ZERO);
-    for c in 0..cs.len() {
+    per_bubble_sums(cs, out, |c, side| {
         let f = cs.force[c] * cs.normal[c];
-        out[cs.i[c] as usize] -= f;
-        out[cs.j[c] as usize] += f;
+        match side {
+            Side::I => -f,
+            Side::J => f,
+        }
+    });
+}
+
+/// out\[b\] += Σ term(c, side) over the contacts c of every bubble b (`side`: b is c's i or
+/// j), added in contact order. By bubbles on the pool where the store is indexed for
+/// `out.len()` bubbles and the foam is large enough for the pool ([`THREADS_MIN_BUBBLES`]):
+/// a bubble's slots list its contacts in contact order, so both ways add the same terms in
+/// the same order, and the bits are the same.
+fn per_bubble_sums<T>(cs: &ContactStore, out: &mut [T], term: impl Fn(usize, Side) -> T + Sync)
+where
+    T: Copy + std::ops::AddAssign + Send,
+{
+    let n = out.len();
+    if n >= THREADS_MIN_BUBBLES && cs.n_bubbles_indexed() == n {
+        out.par_iter_mut()
+            .with_min_len(1024)
+            .enumerate()
+            .for_each(|(b, acc)| {
+                for s in cs.slots_of(b) {
+                    *acc += term(cs.slot_contact(s), cs.slot_side(s));
+                }
+            });
+    } else {
+        for c in 0..cs.len() {
+            out[cs.i[c] as usize] += term(c, Side::I);
+            out[cs.j[c] as usize] += term(c, Side::J);
+        }
     }
 }
 
@@ -641,4 +679,65 @@ pub(crate) fn relax(
     }
     write_back(foam, &pos, &cand);
     (outcome, state.work)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::IVec2;
+
+    /// A store over `n` bubbles on a line of unit spacing, each joined to its next four
+    /// bubbles, with forces (some zero) and directions varying from contact to contact.
+    fn chain_store(n: usize) -> ContactStore {
+        let (mut i, mut j, mut shift, mut force) = (vec![], vec![], vec![], vec![]);
+        for a in 0..n {
+            for k in 1..=4 {
+                let b = (a + k) % n;
+                let (lo, hi) = (a.min(b), a.max(b));
+                i.push(lo as u32);
+                j.push(hi as u32);
+                shift.push(IVec2::ZERO);
+                force.push(((a * 7 + k * 13) % 11) as Real * 0.0173 - 0.03);
+            }
+        }
+        let mut order: Vec<usize> = (0..i.len()).collect();
+        order.sort_by_key(|&c| (i[c], j[c]));
+        let pick = |v: &Vec<u32>| order.iter().map(|&c| v[c]).collect::<Vec<_>>();
+        let mut cs = ContactStore::from_columns(
+            pick(&i),
+            pick(&j),
+            order.iter().map(|&c| shift[c]).collect(),
+            order.iter().map(|&c| force[c]).collect(),
+        );
+        for c in 0..cs.len() {
+            let t = 0.37 * c as Real;
+            cs.normal[c] = Vec2::new(t.cos(), t.sin());
+        }
+        cs.index(n);
+        cs
+    }
+
+    #[test]
+    fn per_bubble_sums_on_the_pool_have_the_bits_of_the_contact_loop() {
+        let n = THREADS_MIN_BUBBLES + 3;
+        let cs = chain_store(n);
+        let radii: Vec<Real> = (0..n).map(|b| 0.8 + 0.01 * (b % 40) as Real).collect();
+        let mut net = Vec::new();
+        net_forces(&cs, n, &mut net);
+        let bulge = bulges(&cs, &radii, n);
+        let (mut net_loop, mut sum_loop) = (vec![Vec2::ZERO; n], vec![0.0; n]);
+        for c in 0..cs.len() {
+            let f = cs.force[c] * cs.normal[c];
+            net_loop[cs.i[c] as usize] -= f;
+            net_loop[cs.j[c] as usize] += f;
+            sum_loop[cs.i[c] as usize] += cs.force[c].max(0.0);
+            sum_loop[cs.j[c] as usize] += cs.force[c].max(0.0);
+        }
+        for b in 0..n {
+            assert_eq!(net[b].x.to_bits(), net_loop[b].x.to_bits(), "bubble {b}");
+            assert_eq!(net[b].y.to_bits(), net_loop[b].y.to_bits(), "bubble {b}");
+            let expected = radii[b] * G_MAX * sum_loop[b] / (2.0 * PI);
+            assert_eq!(bulge[b].to_bits(), expected.to_bits(), "bubble {b}");
+        }
+    }
 }

@@ -539,19 +539,17 @@ impl ForceSolver {
         let (blocks, radius, store) = (&self.blocks, &self.radius, &*cs);
         let rows = |bubbles: Range<usize>, out: &mut [Real]| {
             let first = store.slots_of(bubbles.start).start;
+            let mut forces = Vec::new();
             for bubble in bubbles {
                 let slots = store.slots_of(bubble);
-                let deg = slots.len();
-                let blk = blocks.of(bubble);
-                for (row, s) in slots.clone().enumerate() {
-                    let mut linear = 0.0;
-                    for (col, t) in slots.clone().enumerate() {
-                        linear += blk[row * deg + col] * store.force[store.slot_contact(t)];
-                    }
+                forces.clear();
+                forces.extend(slots.clone().map(|t| store.force[store.slot_contact(t)]));
+                let linear = &mut out[slots.start - first..slots.end - first];
+                block_times(blocks.of(bubble), &forces, linear);
+                for (x, s) in linear.iter_mut().zip(slots) {
                     let r_partner = radius[store.slot_partner(s)];
                     let fc = store.force[store.slot_contact(s)];
-                    out[s - first] =
-                        linear - quadratic_coefficient(radius[bubble], r_partner) * fc * fc;
+                    *x -= quadratic_coefficient(radius[bubble], r_partner) * fc * fc;
                 }
             }
         };
@@ -567,7 +565,10 @@ impl ForceSolver {
                 .enumerate()
                 .for_each(copy);
         } else {
-            x_ij.iter_mut().zip(x_ji.iter_mut()).enumerate().for_each(copy);
+            x_ij.iter_mut()
+                .zip(x_ji.iter_mut())
+                .enumerate()
+                .for_each(copy);
         }
         (cs.x_ij, cs.x_ji) = (x_ij, x_ji);
         self.blocks.slot_out = slot_x;
@@ -842,19 +843,12 @@ impl Blocks {
             let first = cs.slots_of(bubbles.start).start;
             for bubble in bubbles {
                 let slots = cs.slots_of(bubble);
-                let deg = slots.len();
                 let blk = &value[offset[bubble]..offset[bubble + 1]];
-                let x = &slot_in[slots.clone()];
-                for (row, y) in rows[slots.start - first..slots.end - first]
-                    .iter_mut()
-                    .enumerate()
-                {
-                    let mut acc = 0.0;
-                    for (k, xk) in blk[row * deg..(row + 1) * deg].iter().zip(x) {
-                        acc += k * xk;
-                    }
-                    *y = acc;
-                }
+                block_times(
+                    blk,
+                    &slot_in[slots.clone()],
+                    &mut rows[slots.start - first..slots.end - first],
+                );
             }
         };
         // The slot bounds of the bubbles are those of the blocks' build (slot_offset).
@@ -878,6 +872,38 @@ impl Blocks {
         } else {
             out.iter_mut().enumerate().for_each(scatter);
         }
+    }
+}
+
+/// y = K x for one bubble's row-major block K (deg × deg, deg = `x.len()`), four rows at a
+/// time so that four independent sums are in flight instead of one chain of dependent
+/// additions. Each row is still summed in column order from 0, so every y\[r\] has the bits
+/// of the one-row loop.
+fn block_times(blk: &[Real], x: &[Real], y: &mut [Real]) {
+    let deg = x.len();
+    debug_assert_eq!(blk.len(), deg * deg);
+    debug_assert_eq!(y.len(), deg);
+    let row = |r: usize| &blk[r * deg..(r + 1) * deg];
+    let mut r = 0;
+    while r + 4 <= deg {
+        let (k0, k1, k2, k3) = (row(r), row(r + 1), row(r + 2), row(r + 3));
+        let (mut a0, mut a1, mut a2, mut a3) = (0.0, 0.0, 0.0, 0.0);
+        for c in 0..deg {
+            let xc = x[c];
+            a0 += k0[c] * xc;
+            a1 += k1[c] * xc;
+            a2 += k2[c] * xc;
+            a3 += k3[c] * xc;
+        }
+        y[r..r + 4].copy_from_slice(&[a0, a1, a2, a3]);
+        r += 4;
+    }
+    for r in r..deg {
+        let mut acc = 0.0;
+        for (k, xk) in row(r).iter().zip(x) {
+            acc += k * xk;
+        }
+        y[r] = acc;
     }
 }
 
@@ -971,6 +997,7 @@ fn for_bubble_chunks<T: Send>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::contacts::Side;
     use crate::math::IVec2;
     use crate::morse_witten::g;
     use crate::space::PeriodicBox;
@@ -1058,6 +1085,30 @@ mod tests {
                 sum
             })
             .collect()
+    }
+
+    #[test]
+    fn block_times_has_the_bits_of_one_row_at_a_time() {
+        let mut seed = 1u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as Real / (1u64 << 53) as Real - 0.5
+        };
+        for deg in 0..=11 {
+            let blk: Vec<Real> = (0..deg * deg).map(|_| next()).collect();
+            let x: Vec<Real> = (0..deg).map(|_| next()).collect();
+            let mut y = vec![0.0; deg];
+            block_times(&blk, &x, &mut y);
+            for r in 0..deg {
+                let mut acc = 0.0;
+                for c in 0..deg {
+                    acc += blk[r * deg + c] * x[c];
+                }
+                assert_eq!(y[r].to_bits(), acc.to_bits(), "deg {deg}, row {r}");
+            }
+        }
     }
 
     #[test]
