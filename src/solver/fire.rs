@@ -589,9 +589,8 @@ pub(crate) fn relax(
             break;
         }
         // A force error δF ≈ 2 × residual per contact must stay far below the net force:
-        // residual ≤ 1e-2 fmax keeps the error of a net force below ~0.1 fmax. Measured
-        // (BENCHMARKS.md, "Force-solve accuracy during FIRE"): 35–40 % fewer CG iterations
-        // than 1e-3 fmax capped at 1e-6, the same number of FIRE steps; 1e-1 fmax stalls FIRE.
+        // residual ≤ 1e-2 fmax keeps the error of a net force below ~0.1 fmax; 1e-1 fmax
+        // stalls FIRE (BENCHMARKS.md, "Force-solve accuracy during FIRE").
         state.settings.tolerance = (1e-2 * fmax).clamp(tight, 1e-4);
         state.block_budget = if fp.reuse_blocks && state.settings.tolerance > tight {
             state.settings.tolerance

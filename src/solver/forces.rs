@@ -578,11 +578,8 @@ impl ForceSolver {
 /// Inexact Newton (Dembo, Eisenstat & Steihaug 1982): CG stops once its residual is below
 /// CG_FORCING times the Newton residual it started from, or CG_FLOOR times the KKT tolerance
 /// asked of the solve, whichever is larger. Only the path changes, not the answer (the outer
-/// loop stops on the KKT residual). Measured on the 100-bubble sweeps and 1000-bubble
-/// relaxations of BENCHMARKS.md ("Force-solve accuracy during FIRE"): 1e-2 and ½ take
-/// 6.5–6.9 products A·v per solve against 8.3–9.2 for the earlier 1e-3 and 1/10, with the
-/// same Newton iterations per solve (1.2–1.3); 1e-1 saves a few more products but costs
-/// 1.4–1.5 Newton iterations. (With FIRE's extrapolated warm start, 5.9–7.0.)
+/// loop stops on the KKT residual). With these two, a force solve of a FIRE step takes 5.9–8.1
+/// products A·v and 1.1–1.6 Newton iterations (BENCHMARKS.md, "Force-solve work per step").
 const CG_FORCING: Real = 1e-2;
 const CG_FLOOR: Real = 0.5;
 
@@ -601,9 +598,8 @@ const BUBBLES_PER_TASK: usize = 1024;
 const RUNS_MIN_BUBBLES: usize = 8 * BUBBLES_PER_TASK;
 /// The smallest foam whose runs and bubble chunks go to the thread pool ([`Split::threads`]).
 /// Below it a force solve's parallel regions are too short to pay for waking another core:
-/// on the 2-core machine of BENCHMARKS.md ("Threads"), 1000 FIRE steps of a 10⁴-bubble foam
-/// took 6.8 s on one thread and 7.6–8.5 s on two, 2·10⁴ bubbles broke even, and 3·10⁴,
-/// 5·10⁴ and 10⁵ bubbles took 0.83, 0.75 and 0.64 of the one-thread time.
+/// at 10⁴ bubbles, 1000 FIRE steps took 1.0–1.15× as long on two threads as on one
+/// (BENCHMARKS.md, "Threads").
 pub(crate) const THREADS_MIN_BUBBLES: usize = 16 * BUBBLES_PER_TASK;
 /// Slots or contacts per parallel task of the element-wise loops.
 const ELEMENTS_PER_TASK: usize = 8192;

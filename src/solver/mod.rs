@@ -376,9 +376,9 @@ pub fn relax_observed(
 /// cell order ([`crate::grid::cell_order`]) and map the result back: in a foam numbered in
 /// random spatial order (as generated) the per-contact and per-bubble loops miss the cache
 /// once the foam outgrows it. Measured (BENCHMARKS.md, "Renumbering"): 60 FIRE steps of a
-/// 10⁵-bubble foam 1.15× faster, no difference beyond the noise at 10⁴, whose working set
-/// fits the 4 MiB L2 of this machine. Below, the foam is relaxed in its own order: a
-/// renumbered relaxation reaches the same equilibrium but rounds differently on the way.
+/// 10⁵-bubble foam 1.15× faster, no difference beyond the noise at 10⁴. Below, the foam is
+/// relaxed in its own order: a renumbered relaxation reaches the same equilibrium but rounds
+/// differently on the way.
 pub const RENUMBER_MIN_BUBBLES: usize = 32_768;
 
 /// Run `relax` on `foam` renumbered in cell order (from [`RENUMBER_MIN_BUBBLES`] on), then
