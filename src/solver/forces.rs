@@ -691,28 +691,51 @@ impl Blocks {
         let (new, previous) = (&mut self.current, &self.previous);
         // Each contact's index in the previous build (a merge of the two sorted key lists;
         // an unsorted list only loses matches, and with them reuse).
+        let parallel = Split::for_bubbles(n).threads;
         new.key.clear();
-        new.key.extend((0..cs.len()).map(|c| packed_key(cs, c)));
+        new.slot_contact.clear();
+        let slot_contact = |s: usize| cs.slot_contact(s) as u32;
+        if parallel {
+            new.key
+                .par_extend((0..cs.len()).into_par_iter().map(|c| packed_key(cs, c)));
+            new.slot_contact
+                .par_extend((0..n_slots).into_par_iter().map(slot_contact));
+        } else {
+            new.key.extend((0..cs.len()).map(|c| packed_key(cs, c)));
+            new.slot_contact.extend((0..n_slots).map(slot_contact));
+        }
         let earlier = &mut self.earlier;
         earlier.clear();
         earlier.resize(cs.len(), NONE);
-        let mut k = 0;
-        for (c, key) in new.key.iter().enumerate() {
-            while k < previous.key.len() && previous.key[k] < *key {
-                k += 1;
+        // A run of keys merged with the previous ones from the first not below its start.
+        let merge = |(run, out): (usize, &mut [u32])| {
+            let keys = &new.key[run * ELEMENTS_PER_TASK..][..out.len()];
+            let mut k = previous.key.partition_point(|p| *p < keys[0]);
+            for (key, e) in keys.iter().zip(out) {
+                while k < previous.key.len() && previous.key[k] < *key {
+                    k += 1;
+                }
+                if k < previous.key.len() && previous.key[k] == *key {
+                    *e = k as u32;
+                }
             }
-            if k < previous.key.len() && previous.key[k] == *key {
-                earlier[c] = k as u32;
-            }
+        };
+        if parallel {
+            earlier
+                .par_chunks_mut(ELEMENTS_PER_TASK)
+                .enumerate()
+                .for_each(merge);
+        } else {
+            earlier
+                .chunks_mut(ELEMENTS_PER_TASK)
+                .enumerate()
+                .for_each(merge);
         }
         let same_bubbles = previous.slot_offset.len() == n + 1;
         new.offset.clear();
         new.offset.push(0);
         new.slot_offset.clear();
         new.slot_offset.push(0);
-        new.slot_contact.clear();
-        new.slot_contact
-            .extend((0..n_slots).map(|s| cs.slot_contact(s) as u32));
         new.reference.clear();
         let mut total = 0;
         for bubble in 0..n {
@@ -755,7 +778,6 @@ impl Blocks {
                 })
             }
         };
-        let parallel = Split::for_bubbles(n).threads;
         let reuse: Vec<bool> = if parallel {
             (0..n).into_par_iter().map(kept).collect()
         } else {
