@@ -148,6 +148,9 @@ impl ForceState {
     }
 }
 
+/// Bubbles per parallel task of FIRE's velocity and position updates.
+const BUBBLES_PER_UPDATE: usize = 8192;
+
 /// Neighbour pairs per parallel task of the candidate selection (foams whose force solves use
 /// the pool): each pair is judged alone, so the candidates do not depend on the split.
 const PAIRS_PER_TASK: usize = 8192;
@@ -612,17 +615,28 @@ pub(crate) fn relax(
             }
         }
         outcome.iterations += 1;
-        // FIRE: mix the velocity towards the force while the power is positive.
-        let power: Real = net.iter().zip(&velocity).map(|(f, v)| f.dot(*v)).sum();
+        // FIRE: mix the velocity towards the force while the power is positive. The three
+        // sums in one pass, each in bubble order.
+        let (mut power, mut v_sq, mut f_sq) = (0.0, 0.0, 0.0);
+        for (f, v) in net.iter().zip(&velocity) {
+            power += f.dot(*v);
+            v_sq += v.length_squared();
+            f_sq += f.length_squared();
+        }
+        let parallel = n >= THREADS_MIN_BUBBLES;
         if power > 0.0 {
-            let v_norm = velocity
-                .iter()
-                .map(|v| v.length_squared())
-                .sum::<Real>()
-                .sqrt();
-            let f_norm = net.iter().map(|f| f.length_squared()).sum::<Real>().sqrt();
-            for (v, f) in velocity.iter_mut().zip(&net) {
+            let (v_norm, f_norm) = (v_sq.sqrt(), f_sq.sqrt());
+            let mix = |(v, f): (&mut Vec2, &Vec2)| {
                 *v = (1.0 - alpha) * *v + alpha * v_norm / f_norm * *f;
+            };
+            if parallel {
+                velocity
+                    .par_iter_mut()
+                    .zip(&net)
+                    .with_min_len(BUBBLES_PER_UPDATE)
+                    .for_each(mix);
+            } else {
+                velocity.iter_mut().zip(&net).for_each(mix);
             }
             positive_steps += 1;
             if positive_steps > fp.n_min {
@@ -636,13 +650,23 @@ pub(crate) fn relax(
             velocity.fill(Vec2::ZERO);
             trend.clear();
         }
-        for ((t, p), (v, f)) in trial
-            .iter_mut()
-            .zip(&pos)
-            .zip(velocity.iter_mut().zip(&net))
-        {
+        let advance = |((t, p), (v, f)): ((&mut Vec2, &Vec2), (&mut Vec2, &Vec2))| {
             *v += dt * *f;
             *t = *p + dt * *v;
+        };
+        if parallel {
+            trial
+                .par_iter_mut()
+                .zip(&pos)
+                .zip(velocity.par_iter_mut().zip(&net))
+                .with_min_len(BUBBLES_PER_UPDATE)
+                .for_each(advance);
+        } else {
+            trial
+                .iter_mut()
+                .zip(&pos)
+                .zip(velocity.iter_mut().zip(&net))
+                .for_each(advance);
         }
         // Warm start along the last step's change of every force, scaled to this step's dt
         // (cleared wherever the motion restarts or the forces were solved otherwise).
