@@ -3,67 +3,14 @@
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 mod common;
-use common::Scratch;
-
-const BIN: &str = env!("CARGO_BIN_EXE_mwfoam");
-
-fn run(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("run mwfoam")
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Runs and expects success, returning stderr.
-fn ok(args: &[&str]) -> String {
-    let o = run(args);
-    assert!(o.status.success(), "mwfoam {args:?} failed: {}", stderr(&o));
-    stderr(&o)
-}
-
-/// Runs and expects failure with exactly one stderr line containing every part.
-fn fails(args: &[&str], parts: &[&str]) -> i32 {
-    let o = run(args);
-    let err = stderr(&o);
-    assert!(!o.status.success(), "mwfoam {args:?} succeeded: {err}");
-    assert_eq!(
-        err.lines().count(),
-        1,
-        "mwfoam {args:?}: not one line: {err:?}"
-    );
-    for p in parts {
-        assert!(
-            err.contains(p),
-            "mwfoam {args:?}: {err:?} does not name {p:?}"
-        );
-    }
-    o.status.code().unwrap()
-}
+use common::{arg as s, fails, generate_args, ok, packed_args, run_mwfoam as run, Scratch};
 
 fn generate(dir: &Scratch, n: usize, phi: f64, seed: u64) -> PathBuf {
     let out = dir.path("start.xyz");
     let (n, phi, seed) = (n.to_string(), phi.to_string(), seed.to_string());
-    let log = ok(&[
-        "generate",
-        "--n",
-        &n,
-        "--polydispersity",
-        "0.2",
-        "--phi",
-        &phi,
-        "--seed",
-        &seed,
-        "-o",
-        s(&out),
-    ]);
+    let log = ok(&generate_args(&n, &phi, &seed, s(&out)));
     assert!(
         log.contains(&format!("N = {n}")) && log.contains("CV"),
         "{log}"
@@ -374,20 +321,7 @@ fn a_compression_beyond_the_validity_limit_is_continued_in_steps_and_a_sweep_rep
 fn a_packed_start_beyond_the_validity_limit_is_reported_with_the_route_through_0_14() {
     let dir = Scratch::new("relax-packed");
     let start = dir.path("packed.xyz");
-    ok(&[
-        "generate",
-        "--n",
-        "200",
-        "--polydispersity",
-        "0.2",
-        "--phi",
-        "0.12",
-        "--packed",
-        "--seed",
-        "2",
-        "-o",
-        s(&start),
-    ]);
+    ok(&packed_args("200", "0.12", "2", s(&start)));
     let out = dir.path("relaxed.json");
     let log = ok(&["relax", s(&start), "--phi", "0.12", "-o", s(&out)]);
     assert!(

@@ -5,66 +5,18 @@
 //! ensemble stopped by a real SIGTERM and by --max-walltime: tests/cli_resume.rs.)
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 mod common;
-use common::{read, without_wall, Scratch};
+use common::{arg as s, fails, ok, read, small_ensemble, without_wall, Scratch};
 
-const BIN: &str = env!("CARGO_BIN_EXE_mwfoam");
+/// The ensemble of these tests: 4 members (`common::small_ensemble`).
+const MEMBERS: &str = "4";
 
-fn run(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("run mwfoam")
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = run(args);
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert!(o.status.success(), "mwfoam {args:?} failed: {err}");
-    err
-}
-
-/// Runs and expects failure with exactly one stderr line containing every part.
-fn fails(args: &[&str], parts: &[&str]) {
-    let o = run(args);
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert!(!o.status.success(), "mwfoam {args:?} succeeded: {err}");
-    assert_eq!(
-        err.lines().count(),
-        1,
-        "mwfoam {args:?}: not one line: {err:?}"
-    );
-    for p in parts {
-        assert!(
-            err.contains(p),
-            "mwfoam {args:?}: {err:?} does not name {p:?}"
-        );
-    }
-}
-
-const TINY: [&str; 12] = [
-    "--members",
-    "4",
-    "--n",
-    "12",
-    "--polydispersity",
-    "0.2",
-    "--from",
-    "0.16",
-    "--to",
-    "0.15",
-    "--step",
-    "0.005",
-];
-
-/// `mwfoam ensemble` with the tiny settings, master seed 7, plus `extra`.
+/// `mwfoam ensemble` of the small ensemble, master seed 7, plus `extra`.
 fn ensemble(out: &Path, extra: &[&str]) -> String {
     let mut args = vec!["ensemble"];
-    args.extend(TINY);
+    args.extend(small_ensemble(MEMBERS));
     args.extend(["--seed", "7", "-o", s(out)]);
     args.extend(extra);
     ok(&args)
@@ -233,7 +185,7 @@ fn merge_refuses_gaps_duplicates_and_mixed_settings() {
     );
     let other = dir.path("other");
     let mut args = vec!["ensemble"];
-    args.extend(TINY);
+    args.extend(small_ensemble(MEMBERS));
     args.extend(["--seed", "8", "--shard", "0/2", "-o", s(&other)]);
     ok(&args);
     fails(
@@ -251,7 +203,7 @@ fn merge_refuses_gaps_duplicates_and_mixed_settings() {
     assert!(read(&out.join("analysis.md")).contains("Partial ensemble"));
     // Resuming into a directory with other settings is refused too.
     let mut args = vec!["ensemble"];
-    args.extend(TINY);
+    args.extend(small_ensemble(MEMBERS));
     args.extend(["--seed", "9", "--shard", "1/2", "-o", s(&part)]);
     fails(&args, &["different settings", "master_seed = 7 vs 9"]);
     fails(

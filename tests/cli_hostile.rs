@@ -5,7 +5,9 @@
 
 mod common;
 
-use common::{arg as s, read, run_mwfoam as run, stderr_text as stderr, Scratch};
+use common::{
+    arg as s, generate_args, packed_args, read, run_mwfoam as run, stderr_text as stderr, Scratch,
+};
 use std::fs;
 use std::io::Read;
 use std::os::unix::fs::FileTypeExt;
@@ -27,26 +29,14 @@ fn exits(args: &[&str], code: i32, needles: &[&str]) -> String {
 }
 
 /// `generate` of a 30-bubble unjammed start at φ = 0.2 into `out`.
-fn generate_args(out: &str) -> Vec<&str> {
-    vec![
-        "generate",
-        "--n",
-        "30",
-        "--polydispersity",
-        "0.2",
-        "--phi",
-        "0.2",
-        "--seed",
-        "1",
-        "-o",
-        out,
-    ]
+fn start_args(out: &str) -> Vec<&str> {
+    generate_args("30", "0.2", "1", out)
 }
 
 /// A 30-bubble unjammed start at φ = 0.2 in `dir`.
 fn start(dir: &Scratch) -> std::path::PathBuf {
     let p = dir.path("start.xyz");
-    exits(&generate_args(s(&p)), 0, &[]);
+    exits(&start_args(s(&p)), 0, &[]);
     p
 }
 
@@ -536,7 +526,7 @@ fn family9_the_output_extension_chooses_the_format_or_is_refused() {
         &["--output", ".json or .xyz or .extxyz"],
     );
     exits(
-        &generate_args(s(&d.path("x.txt"))),
+        &start_args(s(&d.path("x.txt"))),
         2,
         &["--output", ".xyz or .extxyz or .json"],
     );
@@ -711,24 +701,7 @@ fn family8_two_ensembles_into_one_directory_the_second_is_refused_while_the_firs
 fn family4_a_first_sigterm_stops_a_large_relaxation_within_about_a_second() {
     let d = Scratch::new("large");
     let st = d.path("packed.xyz");
-    exits(
-        &[
-            "generate",
-            "--n",
-            "10000",
-            "--polydispersity",
-            "0.2",
-            "--phi",
-            "0.14",
-            "--packed",
-            "--seed",
-            "1",
-            "-o",
-            s(&st),
-        ],
-        0,
-        &[],
-    );
+    exits(&packed_args("10000", "0.14", "1", s(&st)), 0, &[]);
     let out = d.path("relaxed.json");
     let (o, took) = sigterm_after(
         &["relax", s(&st), "--phi", "0.14", "-o", s(&out)],
@@ -826,9 +799,7 @@ fn family6_a_step_that_reaches_no_state_has_an_empty_row_and_no_state_file() {
 fn family6_a_relax_that_solves_no_state_writes_no_file() {
     let d = Scratch::new("relax-no-state");
     let packed = d.path("packed.json");
-    let mut gen = vec!["generate", "--n", "200", "--polydispersity", "0.2", "--phi"];
-    gen.extend(["0.12", "--packed", "--seed", "2", "-o", s(&packed)]);
-    exits(&gen, 0, &[]);
+    exits(&packed_args("200", "0.12", "2", s(&packed)), 0, &[]);
     let before = read(&packed);
     for out in [d.path("relaxed.json"), d.path("relaxed.xyz")] {
         exits(
@@ -1055,23 +1026,7 @@ fn family9_a_box_whose_area_overflows_is_named() {
 fn family9_max_iterations_0_does_no_iteration() {
     let d = Scratch::new("zero-iterations");
     let st = d.path("s.xyz");
-    exits(
-        &[
-            "generate",
-            "--n",
-            "100",
-            "--polydispersity",
-            "0.2",
-            "--phi",
-            "0.18",
-            "--seed",
-            "1",
-            "-o",
-            s(&st),
-        ],
-        0,
-        &[],
-    );
+    exits(&generate_args("100", "0.18", "1", s(&st)), 0, &[]);
     let out = d.path("sw");
     exits(
         &[
@@ -1109,24 +1064,7 @@ fn family9_max_iterations_0_does_no_iteration() {
 fn family9_the_suggested_route_through_0_14_runs_as_printed() {
     let d = Scratch::new("pasted");
     let packed = d.path("packed.xyz");
-    exits(
-        &[
-            "generate",
-            "--n",
-            "200",
-            "--polydispersity",
-            "0.2",
-            "--phi",
-            "0.12",
-            "--packed",
-            "--seed",
-            "2",
-            "-o",
-            s(&packed),
-        ],
-        0,
-        &[],
-    );
+    exits(&packed_args("200", "0.12", "2", s(&packed)), 0, &[]);
     let log = exits(
         &[
             "relax",

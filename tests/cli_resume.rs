@@ -8,32 +8,16 @@
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::sync::OnceLock;
 
 mod common;
-use common::{read, without_wall, Scratch};
+use common::{
+    generate_args, ok_in, packed_args, read, run_mwfoam_in as run_in, small_ensemble,
+    stderr_text as stderr, without_wall, Scratch,
+};
 
 const BIN: &str = env!("CARGO_BIN_EXE_mwfoam");
-
-/// mwfoam `args` run in directory `cwd`.
-fn run_in(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("run mwfoam")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn ok_in(cwd: &Path, args: &[&str]) -> String {
-    let o = run_in(cwd, args);
-    assert!(o.status.success(), "mwfoam {args:?} failed: {}", stderr(&o));
-    stderr(&o)
-}
 
 fn json(p: &Path) -> serde_json::Value {
     serde_json::from_str(&read(p)).unwrap()
@@ -110,22 +94,7 @@ fn start() -> &'static Path {
         let dir = std::env::temp_dir().join(format!("mwfoam-resume-start-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
-        ok_in(
-            &dir,
-            &[
-                "generate",
-                "--n",
-                "20",
-                "--polydispersity",
-                "0.2",
-                "--phi",
-                "0.2",
-                "--seed",
-                "3",
-                "-o",
-                "start.xyz",
-            ],
-        );
+        ok_in(&dir, &generate_args("20", "0.2", "3", "start.xyz"));
         dir.join("start.xyz")
     })
 }
@@ -368,27 +337,12 @@ fn a_sweep_rerun_with_other_settings_or_input_is_refused() {
 // Ensembles: 24 members × 12 bubbles, φ 0.16 → 0.15 by 0.005 (~20 ms a member).
 // ---------------------------------------------------------------------------------------
 
-const ENSEMBLE: [&str; 15] = [
-    "ensemble",
-    "--members",
-    "24",
-    "--n",
-    "12",
-    "--polydispersity",
-    "0.2",
-    "--from",
-    "0.16",
-    "--to",
-    "0.15",
-    "--step",
-    "0.005",
-    "--seed",
-    "11",
-];
-
+/// `mwfoam ensemble` of 24 members (`common::small_ensemble`), master seed 11, into `out`,
+/// plus `extra`.
 fn ensemble_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
-    let mut a: Vec<&str> = ENSEMBLE.to_vec();
-    a.extend(["-o", out]);
+    let mut a = vec!["ensemble"];
+    a.extend(small_ensemble("24"));
+    a.extend(["--seed", "11", "-o", out]);
     a.extend(extra);
     a
 }
@@ -542,22 +496,7 @@ fn a_relaxation_stopped_by_sigint_writes_the_state_it_reached_and_continues_from
     let s = Scratch::new("relax-sigint");
     let d = s.path("run");
     std::fs::create_dir_all(&d).unwrap();
-    ok_in(
-        &d,
-        &[
-            "generate",
-            "--n",
-            "3000",
-            "--polydispersity",
-            "0.2",
-            "--phi",
-            "0.2",
-            "--seed",
-            "1",
-            "-o",
-            "start.xyz",
-        ],
-    );
+    ok_in(&d, &generate_args("3000", "0.2", "1", "start.xyz"));
     // Compressed from 0.2 to 0.16 in one relaxation to 1e-10 γ: about 4000 FIRE steps to
     // the default 1e-4 alone (9 s here), so the signal arrives mid-run on any machine.
     let (code, log) = sigint_after(
@@ -615,24 +554,7 @@ fn a_packed_generation_stopped_by_sigint_writes_nothing() {
     std::fs::create_dir_all(&d).unwrap();
     // 50 000 soft disks at 0.14: about 45 000 FIRE steps, minutes here, so the signal
     // arrives mid-minimisation on any machine.
-    let (code, log) = sigint_after(
-        &d,
-        &[
-            "generate",
-            "--n",
-            "50000",
-            "--polydispersity",
-            "0.2",
-            "--phi",
-            "0.14",
-            "--packed",
-            "--seed",
-            "1",
-            "-o",
-            "packed.xyz",
-        ],
-        1500,
-    );
+    let (code, log) = sigint_after(&d, &packed_args("50000", "0.14", "1", "packed.xyz"), 1500);
     assert_eq!(code, 130, "{log}");
     assert!(
         log.contains("mwfoam: stopped by SIGINT: generate --packed stopped after")

@@ -6,22 +6,9 @@
 use mwfoam::analysis;
 use mwfoam::io;
 use std::path::Path;
-use std::process::Command;
 
 mod common;
-use common::Scratch;
-
-const BIN: &str = env!("CARGO_BIN_EXE_mwfoam");
-
-fn ok(args: &[&str]) {
-    let o = Command::new(BIN).args(args).output().expect("run mwfoam");
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "mwfoam {args:?} failed: {err}");
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+use common::{arg as s, generate_args, ok, small_ensemble, Scratch};
 
 /// The XYZ beside `json` holds the foam of `json` (bit for bit) and its outcome.
 fn same_state(json: &Path) {
@@ -72,19 +59,7 @@ fn without_command(path: &Path) -> String {
 fn a_sweep_writes_every_state_or_only_the_last_as_xyz() {
     let dir = Scratch::new("sweep");
     let start = dir.path("start.xyz");
-    ok(&[
-        "generate",
-        "--n",
-        "20",
-        "--polydispersity",
-        "0.2",
-        "--phi",
-        "0.17",
-        "--seed",
-        "3",
-        "-o",
-        s(&start),
-    ]);
+    ok(&generate_args("20", "0.17", "3", s(&start)));
     let (each, last) = (dir.path("each"), dir.path("final"));
     let grid = ["--from", "0.17", "--to", "0.15", "--step", "0.01"];
     for (out, which) in [(&each, "each"), (&last, "final")] {
@@ -125,20 +100,8 @@ fn a_sweep_writes_every_state_or_only_the_last_as_xyz() {
     }
 }
 
-/// A two-member ensemble of 12 bubbles, swept 0.16 → 0.15 with a snapshot at 0.155.
-const TINY: [&str; 20] = [
-    "--members",
-    "2",
-    "--n",
-    "12",
-    "--polydispersity",
-    "0.2",
-    "--from",
-    "0.16",
-    "--to",
-    "0.15",
-    "--step",
-    "0.005",
+/// A two-member ensemble (`common::small_ensemble`) with a snapshot at 0.155.
+const SETTINGS: [&str; 8] = [
     "--generate-at",
     "0.25",
     "--compress-step",
@@ -155,7 +118,8 @@ fn an_ensemble_writes_the_members_final_states_as_xyz() {
     let out = dir.path("ens");
     let ensemble = |out: &Path, extra: &[&str]| {
         let mut args = vec!["ensemble"];
-        args.extend(TINY);
+        args.extend(small_ensemble("2"));
+        args.extend(SETTINGS);
         args.extend(["-o", s(out)]);
         args.extend(extra);
         ok(&args);

@@ -68,6 +68,76 @@ pub fn run_mwfoam(args: &[&str]) -> std::process::Output {
         .expect("run mwfoam")
 }
 
+/// Run the mwfoam binary with `args` in the directory `cwd`, collecting its output.
+pub fn run_mwfoam_in(cwd: &Path, args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_mwfoam"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("run mwfoam")
+}
+
+/// Run mwfoam with `args` and expect success; returns its stderr.
+pub fn ok(args: &[&str]) -> String {
+    succeeded(args, run_mwfoam(args))
+}
+
+/// Run mwfoam with `args` in `cwd` and expect success; returns its stderr.
+pub fn ok_in(cwd: &Path, args: &[&str]) -> String {
+    succeeded(args, run_mwfoam_in(cwd, args))
+}
+
+fn succeeded(args: &[&str], o: std::process::Output) -> String {
+    let err = stderr_text(&o);
+    assert!(o.status.success(), "mwfoam {args:?} failed: {err}");
+    err
+}
+
+/// Run mwfoam with `args` and expect failure with exactly one stderr line containing every
+/// one of `parts`; returns the exit code.
+pub fn fails(args: &[&str], parts: &[&str]) -> i32 {
+    let o = run_mwfoam(args);
+    let err = stderr_text(&o);
+    assert!(!o.status.success(), "mwfoam {args:?} succeeded: {err}");
+    assert_eq!(
+        err.lines().count(),
+        1,
+        "mwfoam {args:?}: not one line: {err:?}"
+    );
+    for p in parts {
+        assert!(
+            err.contains(p),
+            "mwfoam {args:?}: {err:?} does not name {p:?}"
+        );
+    }
+    o.status.code().unwrap()
+}
+
+/// `generate --n N --polydispersity 0.2 --phi PHI --seed SEED -o OUT`: a random unjammed
+/// start, the one most CLI tests begin with.
+pub fn generate_args<'a>(n: &'a str, phi: &'a str, seed: &'a str, out: &'a str) -> Vec<&'a str> {
+    vec![
+        "generate",
+        "--n",
+        n,
+        "--polydispersity",
+        "0.2",
+        "--phi",
+        phi,
+        "--seed",
+        seed,
+        "-o",
+        out,
+    ]
+}
+
+/// [`generate_args`] with `--packed` (before `--seed`): a soft-disk packing at PHI.
+pub fn packed_args<'a>(n: &'a str, phi: &'a str, seed: &'a str, out: &'a str) -> Vec<&'a str> {
+    let mut args = generate_args(n, phi, seed, out);
+    args.insert(7, "--packed");
+    args
+}
+
 /// A path as a command-line argument (the scratch paths are UTF-8).
 pub fn arg(p: &Path) -> &str {
     p.to_str().unwrap()
@@ -76,4 +146,23 @@ pub fn arg(p: &Path) -> &str {
 /// The stderr of a finished run, as text.
 pub fn stderr_text(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The small ensemble of the CLI tests, without the command word: `members` members of 12
+/// bubbles (CV 0.2), each swept φ 0.16 → 0.15 by 0.005.
+pub fn small_ensemble(members: &str) -> [&str; 12] {
+    [
+        "--members",
+        members,
+        "--n",
+        "12",
+        "--polydispersity",
+        "0.2",
+        "--from",
+        "0.16",
+        "--to",
+        "0.15",
+        "--step",
+        "0.005",
+    ]
 }
