@@ -211,6 +211,18 @@ fn int_array<'py>(py: Python<'py>, v: impl Iterator<Item = usize>) -> Bound<'py,
     PyArray1::from_vec(py, v.map(|x| x as i64).collect::<Vec<_>>()).into_any()
 }
 
+/// A count column with empty rows (`None`: a step that reached no state or no equilibrium,
+/// an empty cell in the CSV): integers where no row is empty, else float with NaN in the
+/// empty rows, as pandas reads the CSV.
+fn counts_or_nan<'py>(py: Python<'py>, counts: Vec<Option<usize>>) -> Bound<'py, PyAny> {
+    if counts.iter().all(Option::is_some) {
+        int_array(py, counts.into_iter().flatten())
+    } else {
+        let v = counts.iter().map(|c| c.map_or(f64::NAN, |c| c as f64));
+        PyArray1::from_vec(py, v.collect()).into_any()
+    }
+}
+
 /// The contacts of `record` as a dict of equal-length 1-D arrays (a table: `pandas.DataFrame`
 /// takes it as is), in the state file's orientation: `i < j`, `shift_x`, `shift_y` the image
 /// of `j`, `x_ij` the deformation of `i`, `x_ji` that of `j`.
@@ -718,9 +730,7 @@ fn rows_table<'py>(
     let real =
         |f: fn(&study::SweepRow) -> f64| PyArray1::from_vec(py, rows.iter().map(f).collect());
     let count = |f: fn(&study::SweepRow) -> usize| int_array(py, rows.iter().map(f));
-    // The measured columns of a step that reached no state are empty in sweep.csv: NaN
-    // here, so a count column is float wherever such a row is present (as pandas reads the
-    // CSV).
+    // The measured columns of a step that reached no state are empty in sweep.csv: NaN here.
     let measured = |f: fn(&study::RowState) -> f64| {
         PyArray1::from_vec(
             py,
@@ -731,17 +741,7 @@ fn rows_table<'py>(
         .into_any()
     };
     let measured_count = |f: fn(&study::RowState) -> usize| {
-        if rows.iter().all(|r| r.state.is_some()) {
-            int_array(py, rows.iter().filter_map(|r| r.state.as_ref()).map(f))
-        } else {
-            PyArray1::from_vec(
-                py,
-                rows.iter()
-                    .map(|r| r.state.as_ref().map_or(f64::NAN, |s| f(s) as f64))
-                    .collect(),
-            )
-            .into_any()
-        }
+        counts_or_nan(py, rows.iter().map(|r| r.state.as_ref().map(f)).collect())
     };
     for name in study::SWEEP_COLUMNS {
         let column = match name {
@@ -1030,8 +1030,7 @@ fn hexagonal<'py>(
     })?;
     let t = PyDict::new(py);
     let real = |f: &dyn Fn(&study::HexagonalRow) -> Option<f64>| {
-        PyArray1::from_vec(py, steps.iter().map(|r| f(r).unwrap_or(f64::NAN)).collect())
-            .into_any()
+        PyArray1::from_vec(py, steps.iter().map(|r| f(r).unwrap_or(f64::NAN)).collect()).into_any()
     };
     for name in study::hexagonal::HEXAGONAL_COLUMNS {
         let column = match name {
@@ -1042,13 +1041,7 @@ fn hexagonal<'py>(
             }
             "stop" => str_array(py, steps.iter().map(|r| r.stop.code().to_string()))?,
             "iterations" => int_array(py, steps.iter().map(|r| r.iterations)),
-            "contacts" => {
-                if steps.iter().all(|r| r.contacts.is_some()) {
-                    int_array(py, steps.iter().filter_map(|r| r.contacts))
-                } else {
-                    real(&|r| r.contacts.map(|c| c as f64))
-                }
-            }
+            "contacts" => counts_or_nan(py, steps.iter().map(|r| r.contacts).collect()),
             "force" => real(&|r| r.force),
             "force_spread" => real(&|r| r.force_spread),
             "energy_per_bubble" => real(&|r| r.energy_per_bubble),
