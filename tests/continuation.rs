@@ -4,6 +4,7 @@
 
 use mwfoam::equilibrium::{check, Tolerances};
 use mwfoam::generate::random_unjammed;
+use mwfoam::solver::forces::ForceSolveWork;
 use mwfoam::solver::{relax, relax_at, Control, SolverParams, StopReason, PHI_STEP};
 
 #[test]
@@ -35,11 +36,14 @@ fn a_thousand_bubbles_relax_from_0_25_to_0_12() {
     .unwrap();
     eprintln!(
         "0.25 → 0.12 by continuation: {} relaxations at φ = {:?}, {} iterations in all \
-         (the direct attempt {})",
+         (the direct attempt {}), {} force solves: {} Newton, {} CG iterations",
         out.path.len(),
         out.path,
         out.iterations,
-        report.iterations
+        report.iterations,
+        out.force_work.solves,
+        out.force_work.newton_iterations,
+        out.force_work.cg_iterations
     );
     assert!(out.report.converged, "stopped: {}", out.report.stop);
     assert_eq!(out.phi, 0.12);
@@ -62,6 +66,43 @@ fn a_thousand_bubbles_relax_from_0_25_to_0_12() {
         previous = phi;
     }
     assert!(out.iterations > out.report.iterations);
+
+    // The force-solve work is summed over every relaxation, as the iterations are. The parts
+    // redone one by one: the direct attempt, then each φ of the path from the equilibrium
+    // before it. Their iterations add up to the walk's, so no step was halved and these are
+    // all the relaxations it made.
+    let mut parts = vec![report];
+    let mut good = start;
+    for &phi in &out.path {
+        good.set_liquid_fraction(phi).unwrap();
+        parts.push(relax(&mut good, &params));
+    }
+    assert_eq!(good.positions(), foam.positions());
+    let sum = |count: fn(&ForceSolveWork) -> usize| -> usize {
+        parts.iter().map(|r| count(&r.force_work)).sum()
+    };
+    assert_eq!(
+        parts.iter().map(|r| r.iterations).sum::<usize>(),
+        out.iterations
+    );
+    assert_eq!(
+        out.force_work,
+        ForceSolveWork {
+            solves: sum(|w| w.solves),
+            newton_iterations: sum(|w| w.newton_iterations),
+            cg_iterations: sum(|w| w.cg_iterations),
+        }
+    );
+    // At least one force solve per FIRE step of the relaxations on the path (the direct
+    // attempt's steps separate overlaps no force solves, and count no solve).
+    assert_eq!(parts[0].force_work.solves, 0, "{:?}", parts[0].force_work);
+    let path_iterations: usize = parts[1..].iter().map(|r| r.iterations).sum();
+    assert!(
+        out.force_work.solves >= path_iterations,
+        "{} force solves in {path_iterations} FIRE steps",
+        out.force_work.solves
+    );
+    assert!(out.force_work.solves > out.report.force_work.solves);
 }
 
 #[test]

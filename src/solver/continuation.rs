@@ -15,6 +15,7 @@
 //! Only when even the smallest step fails is the limit reported, with the contact named:
 //! the foam then has no Morse–Witten equilibrium on this path.
 
+use super::forces::ForceSolveWork;
 use super::{relax_observed, Control, Progress, SolveReport, SolverParams, StopReason};
 use crate::foam::{Foam, FoamError};
 use crate::math::Real;
@@ -31,10 +32,14 @@ pub const PHI_STEP_MIN: Real = 1.0 / 1024.0 * PHI_STEP;
 #[derive(Debug, Clone, PartialEq)]
 pub struct PhiRelaxation {
     /// The report of the last relaxation (at the target φ, unless a step on the way failed
-    /// or was interrupted; `report.iterations` counts that relaxation only).
+    /// or was interrupted; `report.iterations` and `report.force_work` count that relaxation
+    /// only).
     pub report: SolveReport,
     /// Iterations of every relaxation made, including the direct attempt that failed.
     pub iterations: usize,
+    /// Force-solve work of every relaxation made, summed over the same relaxations as
+    /// `iterations`.
+    pub force_work: ForceSolveWork,
     /// The liquid fractions relaxed on the way to the target, in order (empty when the direct
     /// relaxation was enough), each to the full tolerances.
     pub path: Vec<Real>,
@@ -67,12 +72,14 @@ pub fn relax_at(
     };
     let report = relax_observed(foam, params, &mut |p| counted(p, 0));
     done += report.iterations;
+    let mut work = report.force_work;
     if !matches!(report.stop, StopReason::ValidityExceeded { .. })
         || (phi0 - phi).abs() <= PHI_STEP_MIN
     {
         return Ok(PhiRelaxation {
             report,
             iterations: done,
+            force_work: work,
             path: Vec::new(),
             phi,
         });
@@ -95,6 +102,7 @@ pub fn relax_at(
         trial.set_liquid_fraction(next)?;
         let report = relax_observed(&mut trial, params, &mut |p| counted(p, done));
         done += report.iterations;
+        add_work(&mut work, &report.force_work);
         let exceeded = matches!(report.stop, StopReason::ValidityExceeded { .. });
         if exceeded && step > PHI_STEP_MIN {
             step *= 0.5;
@@ -107,6 +115,7 @@ pub fn relax_at(
             return Ok(PhiRelaxation {
                 report,
                 iterations: done,
+                force_work: work,
                 path,
                 phi: next,
             });
@@ -116,4 +125,11 @@ pub fn relax_at(
         // After a halving, lengthen again while the steps succeed.
         step = (2.0 * step).min(PHI_STEP);
     }
+}
+
+/// Add the force-solve work of one relaxation to a sum over several.
+fn add_work(total: &mut ForceSolveWork, w: &ForceSolveWork) {
+    total.solves += w.solves;
+    total.newton_iterations += w.newton_iterations;
+    total.cg_iterations += w.cg_iterations;
 }

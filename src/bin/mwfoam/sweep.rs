@@ -99,9 +99,11 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
             CliError::Input(format!("cannot set the liquid fraction to {}: {e}", a.phi))
                 .in_file(&a.input.input)
         })?;
-    // The state records every iteration it took from the input, the walk's included.
+    // The state records every iteration it took from the input and the force-solve work of
+    // them, the walk's included.
     let mut report = walk.report.clone();
     report.iterations = walk.iterations;
+    report.force_work = walk.force_work;
     let r = &report;
     let is_xyz = a
         .output
