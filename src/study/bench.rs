@@ -237,8 +237,9 @@ fn packed_cases(
     for n in sizes {
         let mut cases: Vec<(Scheme, f64)> = vec![(Scheme::Fire, 1e-4)];
         if n < 100_000 {
-            // Newton's sparse LU took 602 MB at 10⁴ bubbles (BENCHMARKS.md, "Whole
-            // relaxations"), gigabytes at 10⁵: fire only there.
+            // Newton's sparse LU takes the memory: the full suite, whose largest Newton case
+            // is this one at 10⁴, peaks at 612 MB resident, the fire relaxation of 10⁴ alone
+            // at 61 MB (BENCHMARKS.md, "Whole relaxations"). It grows with N: fire only at 10⁵.
             cases.push((Scheme::Newton, 1e-4));
         }
         if n == 1000 {

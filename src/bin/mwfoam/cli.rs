@@ -377,7 +377,7 @@ and box; the centres are uniformly random at φ and the soft-disk energy
 V = Σ ½ (1 − d/(R_i + R_j))² is minimised by FIRE until the largest net force is below 1e-5.
 The disks overlap, so this is not yet a foam in equilibrium: `mwfoam relax start.xyz --phi φ`
 makes one, far faster than a sweep down from 0.17 through the jamming point (a 10⁴-bubble
-foam at 0.14: 3.6 s of soft disks and 43 s of relaxation, BENCHMARKS.md \"Jammed starts\").
+foam at 0.14: 11 088 soft-disk steps and 5903 FIRE steps, BENCHMARKS.md \"What to expect\").
 Use it down to φ = 0.13; for drier foams relax the packing at 0.14 and sweep down from there
 (from a packing at 0.12 a soft-disk overlap can exceed the Morse–Witten validity limit).
 Reports the soft-disk steps, contacts, rattlers and largest overlap on stderr and in the XYZ
