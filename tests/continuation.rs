@@ -25,12 +25,17 @@ fn a_thousand_bubbles_relax_from_0_25_to_0_12() {
     // ... and the continuation gets there.
     let mut foam = start.clone();
     let mut seen = 0;
+    let mut shown_phi = Vec::new();
     let out = relax_at(&mut foam, 0.12, &params, &mut |p| {
         assert!(
             p.iterations >= seen,
             "iterations are counted across relaxations"
         );
         seen = p.iterations;
+        let phi = p.phi.expect("a continuation shows the φ it relaxes at");
+        if shown_phi.last() != Some(&phi) {
+            shown_phi.push(phi);
+        }
         Control::Continue
     })
     .unwrap();
@@ -57,6 +62,11 @@ fn a_thousand_bubbles_relax_from_0_25_to_0_12() {
     );
     // The walk: in order, no step longer than PHI_STEP, ending at the target.
     assert_eq!(*out.path.last().unwrap(), 0.12);
+    // The progress showed every φ of the walk, in order. The direct attempt at the target
+    // shows none: it stopped in its overlap-separating steps, before any FIRE step. A step
+    // that exceeded the limit and was halved would show its φ too, and is not on the path;
+    // this walk halves none, as the iteration check below confirms.
+    assert_eq!(shown_phi, out.path);
     let mut previous = 0.25;
     for &phi in &out.path {
         assert!(

@@ -64,13 +64,14 @@ pub fn relax_at(
     let phi0 = foam.liquid_fraction();
     foam.set_liquid_fraction(phi)?;
     let mut done = 0;
-    let mut counted = |p: &Progress, done: usize| {
+    let mut counted = |p: &Progress, done: usize, at: Real| {
         observe(&Progress {
             iterations: done + p.iterations,
             max_net_force: p.max_net_force,
+            phi: Some(at),
         })
     };
-    let report = relax_observed(foam, params, &mut |p| counted(p, 0));
+    let report = relax_observed(foam, params, &mut |p| counted(p, 0, phi));
     done += report.iterations;
     let mut work = report.force_work;
     if !matches!(report.stop, StopReason::ValidityExceeded { .. })
@@ -100,9 +101,9 @@ pub fn relax_at(
         };
         let mut trial = good.clone();
         trial.set_liquid_fraction(next)?;
-        let report = relax_observed(&mut trial, params, &mut |p| counted(p, done));
+        let report = relax_observed(&mut trial, params, &mut |p| counted(p, done, next));
         done += report.iterations;
-        add_work(&mut work, &report.force_work);
+        work += &report.force_work;
         let exceeded = matches!(report.stop, StopReason::ValidityExceeded { .. });
         if exceeded && step > PHI_STEP_MIN {
             step *= 0.5;
@@ -125,11 +126,4 @@ pub fn relax_at(
         // After a halving, lengthen again while the steps succeed.
         step = (2.0 * step).min(PHI_STEP);
     }
-}
-
-/// Add the force-solve work of one relaxation to a sum over several.
-fn add_work(total: &mut ForceSolveWork, w: &ForceSolveWork) {
-    total.solves += w.solves;
-    total.newton_iterations += w.newton_iterations;
-    total.cg_iterations += w.cg_iterations;
 }

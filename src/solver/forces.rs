@@ -95,6 +95,15 @@ impl ForceSolveWork {
     }
 }
 
+impl std::ops::AddAssign<&ForceSolveWork> for ForceSolveWork {
+    /// Add the work of other solves (another relaxation's, say).
+    fn add_assign(&mut self, other: &ForceSolveWork) {
+        self.solves += other.solves;
+        self.newton_iterations += other.newton_iterations;
+        self.cg_iterations += other.cg_iterations;
+    }
+}
+
 /// The force solver; owns its scratch buffers so repeated solves do not allocate.
 #[derive(Debug, Clone, Default)]
 pub struct ForceSolver {

@@ -296,6 +296,9 @@ pub struct Progress {
     pub iterations: usize,
     /// Largest net force |eq. 13| of the current iterate (γ).
     pub max_net_force: Real,
+    /// The liquid fraction being relaxed, where a continuation in φ
+    /// ([`relax_at`]) walks through several; `None` for a single relaxation.
+    pub phi: Option<Real>,
 }
 
 /// The observer's answer: go on, or stop with [`StopReason::Interrupted`].
@@ -316,6 +319,7 @@ pub(crate) fn stop_asked(
     let progress = Progress {
         iterations,
         max_net_force,
+        phi: None,
     };
     observe(&progress) == Control::Stop
 }

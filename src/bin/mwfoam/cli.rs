@@ -68,7 +68,8 @@ the same -o DIR resumes where it stopped, to results byte-identical to an uninte
 (converged = false, stop = interrupted), from which a new `relax` continues.
 
 Progress: `relax` and `sweep` print a line to stderr every 15 s of a long relaxation
-(iterations so far and the largest net force against the tolerance).";
+(iterations so far, the φ being relaxed while `relax` continues in φ itself, and the
+largest net force against the tolerance).";
 
 #[derive(Debug, Parser)]
 #[command(

@@ -380,8 +380,12 @@ impl<'a> Watch<'a> {
             let t = self.start.elapsed().as_secs_f64();
             if t >= self.next_line_s {
                 self.next_line_s = t + PROGRESS_EVERY_S;
+                let at = p
+                    .phi
+                    .map(|phi| format!(" at φ = {phi}"))
+                    .unwrap_or_default();
                 log!(
-                    "{label}: {} {}, max net force {:.3e}{} (tolerance {:.1e}), {t:.0} s",
+                    "{label}: {} {}{at}, max net force {:.3e}{} (tolerance {:.1e}), {t:.0} s",
                     p.iterations,
                     self.steps,
                     p.max_net_force,
