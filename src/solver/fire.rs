@@ -551,6 +551,8 @@ pub(crate) fn relax(
         mu: NEWTON_MU_START,
         failed_at: Real::INFINITY,
     });
+    // FIRE's element-wise updates go to the pool for the foams whose force solves do.
+    let parallel = n >= THREADS_MIN_BUBBLES;
     while outcome.iterations < params.max_iterations {
         net_forces(&cand, n, &mut net);
         let fmax = net.iter().map(|f| f.length()).fold(0.0, Real::max);
@@ -623,7 +625,6 @@ pub(crate) fn relax(
             v_sq += v.length_squared();
             f_sq += f.length_squared();
         }
-        let parallel = n >= THREADS_MIN_BUBBLES;
         if power > 0.0 {
             let (v_norm, f_norm) = (v_sq.sqrt(), f_sq.sqrt());
             let mix = |(v, f): (&mut Vec2, &Vec2)| {
