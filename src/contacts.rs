@@ -10,7 +10,6 @@
 
 use crate::math::{IVec2, Real, Vec2};
 use crate::space::PeriodicBox;
-use rayon::prelude::*;
 use std::ops::Range;
 
 /// Which end of a contact a slot belongs to.
@@ -109,11 +108,18 @@ impl ContactStore {
             j.len() == m && shift.len() == m && force.len() == m,
             "columns of one length"
         );
+        // The zeros of the other columns come zeroed from the allocator; these are written,
+        // on the team for the candidates of a foam that uses it.
+        let normal = if m >= 2 * crate::solver::forces::THREADS_MIN_BUBBLES {
+            crate::team::collect(m, |_| Vec2::ZERO)
+        } else {
+            vec![Vec2::ZERO; m]
+        };
         Self {
             i,
             j,
             shift,
-            normal: vec![Vec2::ZERO; m],
+            normal,
             distance: vec![0.0; m],
             force,
             x_ij: vec![0.0; m],
@@ -187,14 +193,10 @@ impl ContactStore {
             *distance = len;
             *normal = d / len;
         };
-        // On the pool for the foams whose force solves use it; each contact is computed
+        // On the thread team for the foams whose force solves use it; each contact is computed
         // alone, so the bits are the same either way.
         if positions.len() >= crate::solver::forces::THREADS_MIN_BUBBLES {
-            self.distance
-                .par_iter_mut()
-                .zip(self.normal.par_iter_mut())
-                .enumerate()
-                .for_each(|(c, (distance, normal))| one(c, distance, normal));
+            crate::team::for_each_mut_pair(&mut self.distance, &mut self.normal, one);
         } else {
             let geometry = self.distance.iter_mut().zip(self.normal.iter_mut());
             for (c, (distance, normal)) in geometry.enumerate() {

@@ -54,6 +54,7 @@ pub mod render;
 pub mod solver;
 pub mod space;
 pub mod study;
+mod team;
 pub mod two_bubble;
 
 pub use analysis::{coordination, energy_per_bubble, Coordination};

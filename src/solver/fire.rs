@@ -38,9 +38,9 @@ use crate::grid::{CandidatePair, NeighbourList};
 use crate::math::{Real, Vec2};
 use crate::morse_witten::G_MAX;
 use crate::space::PeriodicBox;
-use rayon::prelude::*;
 use std::cmp::Ordering;
 use std::f64::consts::PI;
+use std::ops::Range;
 
 /// Extra distance beyond the bulge bound within which pairs stay candidates (R0).
 const CANDIDATE_SKIN: Real = 0.02;
@@ -98,7 +98,9 @@ impl ForceState {
             let pairs = self.list.pairs();
             let parallel = n >= THREADS_MIN_BUBBLES;
             let picked: Vec<Vec<Picked>> = if parallel {
-                pairs.par_chunks(PAIRS_PER_TASK).map(select).collect()
+                crate::team::collect(pairs.len().div_ceil(PAIRS_PER_TASK), |k| {
+                    select(&pairs[k * PAIRS_PER_TASK..((k + 1) * PAIRS_PER_TASK).min(pairs.len())])
+                })
             } else {
                 vec![select(pairs)]
             };
@@ -148,11 +150,8 @@ impl ForceState {
     }
 }
 
-/// Bubbles per parallel task of FIRE's velocity and position updates.
-const BUBBLES_PER_UPDATE: usize = 8192;
-
 /// Neighbour pairs per parallel task of the candidate selection (foams whose force solves use
-/// the pool): each pair is judged alone, so the candidates do not depend on the split.
+/// the team): each pair is judged alone, so the candidates do not depend on the split.
 const PAIRS_PER_TASK: usize = 8192;
 
 /// A candidate pair, its warm-start force, and its index in the previous store (or
@@ -166,10 +165,7 @@ struct Picked {
 /// One field of every picked candidate, in order (the chunks one after the other).
 fn picked_column<T: Send>(picked: &[Vec<Picked>], parallel: bool, of: fn(&Picked) -> T) -> Vec<T> {
     if parallel {
-        picked
-            .par_iter()
-            .flat_map_iter(|v| v.iter().map(of))
-            .collect()
+        crate::team::concat_map(picked, of)
     } else {
         picked.iter().flatten().map(of).collect()
     }
@@ -255,8 +251,8 @@ fn net_forces(cs: &ContactStore, n: usize, out: &mut Vec<Vec2>) {
 }
 
 /// out\[b\] += Σ term(c, side) over the contacts c of every bubble b (`side`: b is c's i or
-/// j), added in contact order. By bubbles on the pool where the store is indexed for
-/// `out.len()` bubbles and the foam is large enough for the pool ([`THREADS_MIN_BUBBLES`]):
+/// j), added in contact order. By bubbles on the thread team where the store is indexed for
+/// `out.len()` bubbles and the foam is large enough for the team ([`THREADS_MIN_BUBBLES`]):
 /// a bubble's slots list its contacts in contact order, so both ways add the same terms in
 /// the same order, and the bits are the same.
 fn per_bubble_sums<T>(cs: &ContactStore, out: &mut [T], term: impl Fn(usize, Side) -> T + Sync)
@@ -265,14 +261,11 @@ where
 {
     let n = out.len();
     if n >= THREADS_MIN_BUBBLES && cs.n_bubbles_indexed() == n {
-        out.par_iter_mut()
-            .with_min_len(1024)
-            .enumerate()
-            .for_each(|(b, acc)| {
-                for s in cs.slots_of(b) {
-                    *acc += term(cs.slot_contact(s), cs.slot_side(s));
-                }
-            });
+        crate::team::for_each_mut(out, |b, acc| {
+            for s in cs.slots_of(b) {
+                *acc += term(cs.slot_contact(s), cs.slot_side(s));
+            }
+        });
     } else {
         for c in 0..cs.len() {
             out[cs.i[c] as usize] += term(c, Side::I);
@@ -283,10 +276,49 @@ where
 
 /// Number of contacts (F > 0) that appear in one state and not the other.
 fn active_changes(a: &ContactStore, b: &ContactStore) -> usize {
-    let (mut x, mut y, mut changes) = (0, 0, 0);
+    changes_between(a, 0..a.len(), b, 0..b.len())
+}
+
+/// [`active_changes`] of two stores sorted by key, on the team: `b` in runs of
+/// [`PAIRS_PER_TASK`], each merged with the part of `a` from its first key on. The count is
+/// the same; only unsorted stores need the serial merge.
+fn active_changes_sorted(a: &ContactStore, b: &ContactStore) -> usize {
+    let runs = b.len().div_ceil(PAIRS_PER_TASK).max(1);
+    let start_in_a = |r: usize| match r {
+        0 => 0,
+        r if r >= runs => a.len(),
+        r => {
+            let first = key(b, r * PAIRS_PER_TASK);
+            let (mut lo, mut hi) = (0, a.len());
+            while lo < hi {
+                let mid = (lo + hi) / 2;
+                if key(a, mid) < first {
+                    lo = mid + 1;
+                } else {
+                    hi = mid;
+                }
+            }
+            lo
+        }
+    };
+    let run = |r: usize| {
+        let in_b = r * PAIRS_PER_TASK..((r + 1) * PAIRS_PER_TASK).min(b.len());
+        changes_between(a, start_in_a(r)..start_in_a(r + 1), b, in_b)
+    };
+    crate::team::collect(runs, run).into_iter().sum()
+}
+
+/// The contacts (F > 0) of `a[xs]` and `b[ys]` that are not contacts of the other part.
+fn changes_between(
+    a: &ContactStore,
+    xs: Range<usize>,
+    b: &ContactStore,
+    ys: Range<usize>,
+) -> usize {
+    let (mut x, mut y, mut changes) = (xs.start, ys.start, 0);
     let active = |cs: &ContactStore, c: usize| cs.force[c] > 0.0;
-    while x < a.len() || y < b.len() {
-        let order = match (x < a.len(), y < b.len()) {
+    while x < xs.end || y < ys.end {
+        let order = match (x < xs.end, y < ys.end) {
             (true, true) => key(a, x).cmp(&key(b, y)),
             (true, false) => Ordering::Less,
             _ => Ordering::Greater,
@@ -551,7 +583,7 @@ pub(crate) fn relax(
         mu: NEWTON_MU_START,
         failed_at: Real::INFINITY,
     });
-    // FIRE's element-wise updates go to the pool for the foams whose force solves do.
+    // FIRE's element-wise updates go to the team for the foams whose force solves do.
     let parallel = n >= THREADS_MIN_BUBBLES;
     while outcome.iterations < params.max_iterations {
         net_forces(&cand, n, &mut net);
@@ -631,11 +663,7 @@ pub(crate) fn relax(
                 *v = (1.0 - alpha) * *v + alpha * v_norm / f_norm * *f;
             };
             if parallel {
-                velocity
-                    .par_iter_mut()
-                    .zip(&net)
-                    .with_min_len(BUBBLES_PER_UPDATE)
-                    .for_each(mix);
+                crate::team::for_each_mut(&mut velocity, |b, v| mix((v, &net[b])));
             } else {
                 velocity.iter_mut().zip(&net).for_each(mix);
             }
@@ -656,12 +684,9 @@ pub(crate) fn relax(
             *t = *p + dt * *v;
         };
         if parallel {
-            trial
-                .par_iter_mut()
-                .zip(&pos)
-                .zip(velocity.par_iter_mut().zip(&net))
-                .with_min_len(BUBBLES_PER_UPDATE)
-                .for_each(advance);
+            crate::team::for_each_mut_pair(&mut trial, &mut velocity, |b, t, v| {
+                advance(((t, &pos[b]), (v, &net[b])))
+            });
         } else {
             trial
                 .iter_mut()
@@ -674,7 +699,12 @@ pub(crate) fn relax(
         let predictor = (trend.len() == cand.len()).then(|| (&trend[..], dt / dt_last));
         match state.evaluate_predicted(&trial, &cand, predictor) {
             Ok(next) => {
-                outcome.contact_changes += active_changes(&cand, &next);
+                // Both sorted by key, as evaluate makes every store.
+                outcome.contact_changes += if parallel {
+                    active_changes_sorted(&cand, &next)
+                } else {
+                    active_changes(&cand, &next)
+                };
                 cand = next;
                 std::mem::swap(&mut trend, &mut state.change);
                 dt_last = dt;
@@ -762,6 +792,65 @@ mod tests {
             assert_eq!(net[b].y.to_bits(), net_loop[b].y.to_bits(), "bubble {b}");
             let expected = radii[b] * G_MAX * sum_loop[b] / (2.0 * PI);
             assert_eq!(bulge[b].to_bits(), expected.to_bits(), "bubble {b}");
+        }
+    }
+
+    /// A whole FIRE relaxation above the pool's size (every loop of a step on the team) gives
+    /// the same bits on 1, 2 and 3 threads: positions, forces, deformations, iterations and
+    /// the contact changes counted on the team.
+    #[test]
+    fn a_relaxation_on_the_team_has_the_same_bits_on_any_thread_count() {
+        let mut start = crate::generate::hexagonal(130, 130, 0.08).expect("lattice");
+        assert!(start.len() >= THREADS_MIN_BUBBLES);
+        let pos: Vec<Vec2> = start
+            .positions()
+            .iter()
+            .enumerate()
+            .map(|(b, p)| *p + 2e-3 * Vec2::new((b as Real * 1.7).sin(), (b as Real * 0.9).cos()))
+            .collect();
+        start.set_positions(&pos);
+        let params = crate::solver::SolverParams {
+            max_iterations: 25,
+            ..Default::default()
+        };
+        let run = |threads: usize| {
+            let mut foam = start.clone();
+            let report = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool")
+                .install(|| crate::solver::relax(&mut foam, &params));
+            (foam, report.iterations, report.contact_changes)
+        };
+        let (one, iterations, changes) = run(1);
+        assert_eq!(iterations, 25);
+        assert!(
+            changes > 0,
+            "no contact changed: the count on the team is not exercised"
+        );
+        for threads in [2, 3] {
+            let (other, it, ch) = run(threads);
+            assert_eq!((it, ch), (iterations, changes), "{threads} threads");
+            let bits = |f: &crate::foam::Foam| {
+                let cs = f.contacts();
+                let mut v: Vec<u64> = f
+                    .positions()
+                    .iter()
+                    .flat_map(|p| [p.x.to_bits(), p.y.to_bits()])
+                    .collect();
+                v.extend(
+                    cs.force
+                        .iter()
+                        .chain(&cs.x_ij)
+                        .chain(&cs.x_ji)
+                        .map(|x| x.to_bits()),
+                );
+                v
+            };
+            assert!(
+                bits(&one) == bits(&other),
+                "{threads} threads: different bits"
+            );
         }
     }
 }

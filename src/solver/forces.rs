@@ -35,7 +35,6 @@ use crate::contacts::ContactStore;
 use crate::math::Real;
 use crate::math::Vec2;
 use crate::morse_witten::{g_from_angle, quadratic_coefficient};
-use rayon::prelude::*;
 use std::f64::consts::PI;
 use std::ops::Range;
 
@@ -195,9 +194,9 @@ impl ForceSolver {
             3.0 * (ri + rj) / (4.0 * PI)
         };
         if Split::for_bubbles(cs.n_bubbles_indexed()).threads {
-            self.q.par_extend((0..m).into_par_iter().map(q));
-            self.b.par_extend((0..m).into_par_iter().map(b));
-            self.diag_a.par_extend((0..m).into_par_iter().map(diag_a));
+            crate::team::fill(&mut self.q, m, q);
+            crate::team::fill(&mut self.b, m, b);
+            crate::team::fill(&mut self.diag_a, m, diag_a);
         } else {
             self.q.extend((0..m).map(q));
             self.b.extend((0..m).map(b));
@@ -568,11 +567,7 @@ impl ForceSolver {
             (*x_ij, *x_ji) = (slot_x[si], slot_x[sj]);
         };
         if parallel {
-            x_ij.par_iter_mut()
-                .zip(x_ji.par_iter_mut())
-                .with_min_len(ELEMENTS_PER_TASK)
-                .enumerate()
-                .for_each(copy);
+            crate::team::for_each_mut_pair(&mut x_ij, &mut x_ji, |c, a, b| copy((c, (a, b))));
         } else {
             x_ij.iter_mut()
                 .zip(x_ji.iter_mut())
@@ -605,10 +600,9 @@ const BUBBLES_PER_TASK: usize = 1024;
 /// combined in run order ([`Split::runs`]): this fixes the rounding of foams this large,
 /// whether or not the runs go to other threads.
 const RUNS_MIN_BUBBLES: usize = 8 * BUBBLES_PER_TASK;
-/// The smallest foam whose runs and bubble chunks go to the thread pool ([`Split::threads`]).
-/// Below it a force solve's parallel regions are too short to pay for waking another core:
-/// at 10⁴ bubbles, 1000 FIRE steps took 1.0–1.15× as long on two threads as on one
-/// (BENCHMARKS.md, "Threads").
+/// The smallest foam whose runs and bubble chunks go to the thread team ([`Split::threads`],
+/// `crate::team`). Below it the loops of a force solve are a few µs to tens of µs long and a
+/// second thread gains little (BENCHMARKS.md, "Threads").
 pub(crate) const THREADS_MIN_BUBBLES: usize = 16 * BUBBLES_PER_TASK;
 /// Slots or contacts per parallel task of the element-wise loops.
 const ELEMENTS_PER_TASK: usize = 8192;
@@ -620,7 +614,7 @@ struct Split {
     /// Sums over runs of [`ELEMENTS_PER_TASK`] elements, combined in run order (else one
     /// pass over all elements).
     runs: bool,
-    /// The runs and the chunks of bubbles go to the thread pool (else they run one after
+    /// The runs and the chunks of bubbles go to the thread team (else they run one after
     /// the other on this thread, with the same results).
     threads: bool,
 }
@@ -705,16 +699,14 @@ impl Blocks {
         new.slot_contact.clear();
         let slot_contact = |s: usize| cs.slot_contact(s) as u32;
         if parallel {
-            new.key
-                .par_extend((0..cs.len()).into_par_iter().map(|c| packed_key(cs, c)));
-            new.slot_contact
-                .par_extend((0..n_slots).into_par_iter().map(slot_contact));
+            crate::team::fill(&mut new.key, cs.len(), |c| packed_key(cs, c));
+            crate::team::fill(&mut new.slot_contact, n_slots, slot_contact);
         } else {
             new.key.extend((0..cs.len()).map(|c| packed_key(cs, c)));
             new.slot_contact.extend((0..n_slots).map(slot_contact));
         }
         let earlier = &mut self.earlier;
-        earlier.clear();
+        // Only sized: the merge writes every entry.
         earlier.resize(cs.len(), NONE);
         // A run of keys merged with the previous ones from the first not below its start.
         let merge = |(run, out): (usize, &mut [u32])| {
@@ -724,16 +716,15 @@ impl Blocks {
                 while k < previous.key.len() && previous.key[k] < *key {
                     k += 1;
                 }
-                if k < previous.key.len() && previous.key[k] == *key {
-                    *e = k as u32;
-                }
+                *e = if k < previous.key.len() && previous.key[k] == *key {
+                    k as u32
+                } else {
+                    NONE
+                };
             }
         };
         if parallel {
-            earlier
-                .par_chunks_mut(ELEMENTS_PER_TASK)
-                .enumerate()
-                .for_each(merge);
+            crate::team::map_chunks_mut(earlier, ELEMENTS_PER_TASK, |k, out| merge((k, out)));
         } else {
             earlier
                 .chunks_mut(ELEMENTS_PER_TASK)
@@ -745,7 +736,6 @@ impl Blocks {
         new.offset.push(0);
         new.slot_offset.clear();
         new.slot_offset.push(0);
-        new.reference.clear();
         let mut total = 0;
         for bubble in 0..n {
             let slots = cs.slots_of(bubble);
@@ -788,11 +778,12 @@ impl Blocks {
             }
         };
         let reuse: Vec<bool> = if parallel {
-            (0..n).into_par_iter().map(kept).collect()
+            crate::team::collect(n, kept)
         } else {
             (0..n).map(kept).collect()
         };
-        // The directions each block is computed at: the kept blocks' old ones, else today's.
+        // The directions each block is computed at: the kept blocks' old ones, else today's
+        // (only sized: every slot is written).
         new.reference.resize(n_slots, Vec2::ZERO);
         let reference = |bubbles: Range<usize>, out: &mut [Vec2]| {
             let mut at = 0;
@@ -856,11 +847,7 @@ impl Blocks {
         self.slot_out.resize(n_slots, 0.0);
         let gather = |(s, x): (usize, &mut Real)| *x = v[cs.slot_contact(s)];
         if parallel {
-            self.slot_in
-                .par_iter_mut()
-                .with_min_len(ELEMENTS_PER_TASK)
-                .enumerate()
-                .for_each(gather);
+            crate::team::for_each_mut(&mut self.slot_in, |s, x| gather((s, x)));
         } else {
             self.slot_in.iter_mut().enumerate().for_each(gather);
         }
@@ -892,10 +879,7 @@ impl Blocks {
             *y = slot_out[si] + slot_out[sj];
         };
         if parallel {
-            out.par_iter_mut()
-                .with_min_len(ELEMENTS_PER_TASK)
-                .enumerate()
-                .for_each(scatter);
+            crate::team::for_each_mut(out, |c, y| scatter((c, y)));
         } else {
             out.iter_mut().enumerate().for_each(scatter);
         }
@@ -938,7 +922,7 @@ fn block_times(blk: &[Real], x: &[Real], y: &mut [Real]) {
 const NONE_INDEX: usize = usize::MAX;
 
 /// With `split.runs`, `f(first, run)` on consecutive runs of `ELEMENTS_PER_TASK` elements of
-/// `data` (`first` the index of a run's first element), on the pool if `split.threads`, the
+/// `data` (`first` the index of a run's first element), on the team if `split.threads`, the
 /// results combined in run order — so a sum does not depend on the thread count; else
 /// `f(0, data)` once.
 fn reduce_runs<T: Send, R: Send>(
@@ -952,10 +936,7 @@ fn reduce_runs<T: Send, R: Send>(
     }
     let run = |(k, run): (usize, &mut [T])| f(k * ELEMENTS_PER_TASK, run);
     let parts: Vec<R> = if split.threads {
-        data.par_chunks_mut(ELEMENTS_PER_TASK)
-            .enumerate()
-            .map(run)
-            .collect()
+        crate::team::map_chunks_mut(data, ELEMENTS_PER_TASK, |k, chunk| run((k, chunk)))
     } else {
         data.chunks_mut(ELEMENTS_PER_TASK)
             .enumerate()
@@ -981,7 +962,7 @@ fn reduce_ranges<R: Send>(
     let run = |k: usize| f(k * ELEMENTS_PER_TASK..((k + 1) * ELEMENTS_PER_TASK).min(m));
     let runs = 0..m.div_ceil(ELEMENTS_PER_TASK);
     let parts: Vec<R> = if split.threads {
-        runs.into_par_iter().map(run).collect()
+        crate::team::collect(runs.len(), |k| run(runs.start + k))
     } else {
         runs.map(run).collect()
     };
@@ -1016,9 +997,7 @@ fn for_bubble_chunks<T: Send>(
         chunks.push((first..last, chunk));
         rest = tail;
     }
-    chunks
-        .into_par_iter()
-        .for_each(|(bubbles, chunk)| f(bubbles, chunk));
+    crate::team::for_each_mut(&mut chunks, |_, (bubbles, chunk)| f(bubbles.clone(), chunk));
 }
 
 #[cfg(test)]
@@ -1153,7 +1132,7 @@ mod tests {
 
     #[test]
     fn parallel_blocks_give_the_same_bits_on_any_thread_count() {
-        // 131² bubbles: above THREADS_MIN_BUBBLES, so blocks and products go through rayon.
+        // 131² bubbles: above THREADS_MIN_BUBBLES, so blocks and products go to the team.
         let side = 131;
         assert!(side * side >= THREADS_MIN_BUBBLES);
         let Lattice { cs, radii, v, .. } = lattice(side);
