@@ -13,7 +13,8 @@
 //! Loops are split by index only: which thread runs which block never changes a result (the
 //! callers combine partial results in index order), so the bits do not depend on the thread
 //! count. A loop that starts while another caller's loop holds the team, or from inside a team
-//! loop, runs on the caller's thread alone, with the same results.
+//! loop, runs on the caller's thread alone, with the same results. A team, once started, lives
+//! as long as the process; its threads sleep whenever no loop has come for [`SPIN`].
 
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicUsize, Ordering::SeqCst};

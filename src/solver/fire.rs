@@ -51,6 +51,20 @@ fn key(cs: &ContactStore, c: usize) -> Key {
     (cs.i[c], cs.j[c], cs.shift[c].x, cs.shift[c].y)
 }
 
+/// The first candidate of `cs` (sorted by key) whose key is not below `k`: a binary search.
+fn first_not_below(cs: &ContactStore, k: Key) -> usize {
+    let (mut lo, mut hi) = (0, cs.len());
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if key(cs, mid) < k {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
 /// The forces of a set of candidate pairs at given centres, and how to find them again.
 struct ForceState {
     bx: PeriodicBox,
@@ -187,17 +201,7 @@ fn select_candidates(
     let Some(first) = pairs.first() else {
         return out;
     };
-    // The first candidate of `previous` not below the first pair (a binary search).
-    let first = (first.i, first.j, first.shift.x, first.shift.y);
-    let (mut k, mut hi) = (0, previous.len());
-    while k < hi {
-        let mid = (k + hi) / 2;
-        if key(previous, mid) < first {
-            k = mid + 1;
-        } else {
-            hi = mid;
-        }
-    }
+    let mut k = first_not_below(previous, (first.i, first.j, first.shift.x, first.shift.y));
     for p in pairs {
         let (i, j) = (p.i as usize, p.j as usize);
         let d2 = bx.displacement(pos[i], pos[j], p.shift).length_squared();
@@ -287,19 +291,7 @@ fn active_changes_sorted(a: &ContactStore, b: &ContactStore) -> usize {
     let start_in_a = |r: usize| match r {
         0 => 0,
         r if r >= runs => a.len(),
-        r => {
-            let first = key(b, r * PAIRS_PER_TASK);
-            let (mut lo, mut hi) = (0, a.len());
-            while lo < hi {
-                let mid = (lo + hi) / 2;
-                if key(a, mid) < first {
-                    lo = mid + 1;
-                } else {
-                    hi = mid;
-                }
-            }
-            lo
-        }
+        r => first_not_below(a, key(b, r * PAIRS_PER_TASK)),
     };
     let run = |r: usize| {
         let in_b = r * PAIRS_PER_TASK..((r + 1) * PAIRS_PER_TASK).min(b.len());
