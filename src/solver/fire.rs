@@ -763,6 +763,55 @@ mod tests {
         cs
     }
 
+    /// The contact-change count in runs on the team is the serial merge's, for stores whose
+    /// keys only partly overlap and whose runs start at keys missing from the other store.
+    #[test]
+    fn contact_changes_in_runs_count_what_the_merge_counts() {
+        let n = THREADS_MIN_BUBBLES + 3;
+        let a = chain_store(n);
+        // b: every third candidate of a dropped, some forces switched on or off, and new keys
+        // (image shifts a does not have) inserted in key order.
+        let (mut i, mut j, mut shift, mut force) = (vec![], vec![], vec![], vec![]);
+        for c in 0..a.len() {
+            if c % 3 != 0 {
+                i.push(a.i[c]);
+                j.push(a.j[c]);
+                shift.push(a.shift[c]);
+                force.push(if c % 7 == 0 {
+                    0.5 - a.force[c]
+                } else {
+                    a.force[c]
+                });
+            }
+            if c % 5 == 0 {
+                i.push(a.i[c]);
+                j.push(a.j[c]);
+                shift.push(a.shift[c] + IVec2::new(0, 1));
+                force.push((c % 2) as Real);
+            }
+        }
+        let mut order: Vec<usize> = (0..i.len()).collect();
+        order.sort_by_key(|&c| (i[c], j[c], shift[c].x, shift[c].y));
+        let pick = |v: &Vec<u32>| order.iter().map(|&c| v[c]).collect::<Vec<_>>();
+        let b = ContactStore::from_columns(
+            pick(&i),
+            pick(&j),
+            order.iter().map(|&c| shift[c]).collect(),
+            order.iter().map(|&c| force[c]).collect(),
+        );
+        assert!(b.len() > 3 * PAIRS_PER_TASK);
+        let expected = active_changes(&a, &b);
+        assert!(expected > 1000);
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            assert_eq!(pool.install(|| active_changes_sorted(&a, &b)), expected);
+            assert_eq!(pool.install(|| active_changes_sorted(&b, &a)), expected);
+        }
+    }
+
     #[test]
     fn per_bubble_sums_on_the_pool_have_the_bits_of_the_contact_loop() {
         let n = THREADS_MIN_BUBBLES + 3;
