@@ -187,13 +187,7 @@ unsafe impl<T: Send> Sync for Shared<T> {}
 
 /// `f(k)` for k in 0..n, the range split into one contiguous block per team thread.
 pub(crate) fn for_range(n: usize, f: impl Fn(usize) + Sync) {
-    match current() {
-        None => (0..n).for_each(f),
-        Some(team) => {
-            let t = team.threads;
-            team.run(&|index| (index * n / t..(index + 1) * n / t).for_each(&f));
-        }
-    }
+    for_range_blocks(n, |block| block.for_each(&f));
 }
 
 /// `f(k, &mut data[k])` for every element, in one contiguous block per team thread.
@@ -395,15 +389,17 @@ mod tests {
         assert_eq!(v, (0..10).collect::<Vec<_>>());
     }
 
-    /// Not a check: the cost of one loop over 230 000 values (the candidates of a 10⁵-bubble
+    /// The cost of one loop over 230 000 values (the candidates of a 10⁵-bubble
     /// foam) on this thread, on rayon and on the team, with a serial gap after each loop
-    /// (the time for which the other threads have nothing to do). BENCHMARKS.md, "Threads":
+    /// (the time for which the other threads have nothing to do), and that all three leave the
+    /// same values. BENCHMARKS.md, "Threads":
     /// `cargo test --release --lib team::tests::loop_cost -- --ignored --nocapture`.
     #[test]
     #[ignore]
     fn loop_cost() {
         use rayon::prelude::*;
-        let mut v = vec![1.0f64; 230_000];
+        let start = vec![1.0f64; 230_000];
+        let (mut one, mut pool, mut team) = (start.clone(), start.clone(), start);
         let step = |x: &mut f64| *x = *x * 1.000_000_1 + 1e-9;
         on_threads(2, || {
             for gap in [0u64, 20, 100] {
@@ -420,12 +416,16 @@ mod tests {
                     let per = t.elapsed().as_secs_f64() / reps as f64 * 1e6 - gap as f64;
                     println!("gap {gap:3} µs, {name}: {per:.1} µs per loop");
                 };
-                time("one thread", &mut || v.iter_mut().for_each(step));
+                time("one thread", &mut || one.iter_mut().for_each(step));
                 time("rayon     ", &mut || {
-                    v.par_iter_mut().with_min_len(8192).for_each(step)
+                    pool.par_iter_mut().with_min_len(8192).for_each(step)
                 });
-                time("team      ", &mut || for_each_mut(&mut v, |_, x| step(x)));
+                time("team      ", &mut || {
+                    for_each_mut(&mut team, |_, x| step(x))
+                });
             }
         });
+        // The three did the same work: every element stepped as often, to the same bits.
+        assert!(one == pool && one == team);
     }
 }
