@@ -288,14 +288,17 @@ fn active_changes(a: &ContactStore, b: &ContactStore) -> usize {
 /// the same; only unsorted stores need the serial merge.
 fn active_changes_sorted(a: &ContactStore, b: &ContactStore) -> usize {
     let runs = b.len().div_ceil(PAIRS_PER_TASK).max(1);
-    let start_in_a = |r: usize| match r {
-        0 => 0,
-        r if r >= runs => a.len(),
-        r => first_not_below(a, key(b, r * PAIRS_PER_TASK)),
-    };
+    // Where each run of `b` starts in `a` (one binary search per run boundary).
+    let start_in_a: Vec<usize> = (0..=runs)
+        .map(|r| match r {
+            0 => 0,
+            r if r >= runs => a.len(),
+            r => first_not_below(a, key(b, r * PAIRS_PER_TASK)),
+        })
+        .collect();
     let run = |r: usize| {
         let in_b = r * PAIRS_PER_TASK..((r + 1) * PAIRS_PER_TASK).min(b.len());
-        changes_between(a, start_in_a(r)..start_in_a(r + 1), b, in_b)
+        changes_between(a, start_in_a[r]..start_in_a[r + 1], b, in_b)
     };
     crate::team::collect(runs, run).into_iter().sum()
 }
@@ -813,7 +816,7 @@ mod tests {
     }
 
     #[test]
-    fn per_bubble_sums_on_the_pool_have_the_bits_of_the_contact_loop() {
+    fn per_bubble_sums_on_the_team_have_the_bits_of_the_contact_loop() {
         let n = THREADS_MIN_BUBBLES + 3;
         let cs = chain_store(n);
         let radii: Vec<Real> = (0..n).map(|b| 0.8 + 0.01 * (b % 40) as Real).collect();
@@ -836,7 +839,7 @@ mod tests {
         }
     }
 
-    /// A whole FIRE relaxation above the pool's size (every loop of a step on the team) gives
+    /// A whole FIRE relaxation above the team's size (every loop of a step on the team) gives
     /// the same bits on 1, 2 and 3 threads: positions, forces, deformations, iterations and
     /// the contact changes counted on the team.
     #[test]
