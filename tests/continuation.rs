@@ -26,6 +26,7 @@ fn a_thousand_bubbles_relax_from_0_25_to_0_12() {
     let mut foam = start.clone();
     let mut seen = 0;
     let mut shown_phi = Vec::new();
+    let mut separating = 0;
     let out = relax_at(&mut foam, 0.12, &params, &mut |p| {
         assert!(
             p.iterations >= seen,
@@ -33,6 +34,12 @@ fn a_thousand_bubbles_relax_from_0_25_to_0_12() {
         );
         seen = p.iterations;
         let phi = p.phi.expect("a continuation shows the φ it relaxes at");
+        // The direct attempt at the target only pushes overlapping disks apart: no forces
+        // are solved, so its net force shows as infinite.
+        if shown_phi.is_empty() && phi == 0.12 && p.max_net_force.is_infinite() {
+            separating += 1;
+            return Control::Continue;
+        }
         if shown_phi.last() != Some(&phi) {
             shown_phi.push(phi);
         }
@@ -62,10 +69,11 @@ fn a_thousand_bubbles_relax_from_0_25_to_0_12() {
     );
     // The walk: in order, no step longer than PHI_STEP, ending at the target.
     assert_eq!(*out.path.last().unwrap(), 0.12);
-    // The progress showed every φ of the walk, in order. The direct attempt at the target
-    // shows none: it stopped in its overlap-separating steps, before any FIRE step. A step
+    // The progress showed every φ of the walk, in order, after the direct attempt at the
+    // target, which stopped in its 400 overlap-separating steps, before any FIRE step. A step
     // that exceeded the limit and was halved would show its φ too, and is not on the path;
     // this walk halves none, as the iteration check below confirms.
+    assert_eq!(separating, report.iterations);
     assert_eq!(shown_phi, out.path);
     let mut previous = 0.25;
     for &phi in &out.path {

@@ -378,17 +378,22 @@ const SEPARATION_STEPS: usize = 400;
 /// overlapping undeformed disks apart, c_i −= ¼ (R_i + R_j − d) n_ij, until the force solve
 /// succeeds, then let FIRE take over. Counted as iterations, so at most `cap` of them. A
 /// state whose overlaps cannot be relieved this way (a symmetric lattice) stays unsolvable
-/// and is reported as such.
+/// and is reported as such. The observer sees every step, with an infinite largest net force
+/// (no forces are solved yet), and may stop the separation like any iteration.
 fn separate_overlaps(
     state: &mut ForceState,
     pos: &mut [Vec2],
     start: &ContactStore,
     outcome: &mut SchemeOutcome,
     cap: usize,
-) -> Option<ContactStore> {
+    observe: &mut dyn FnMut(&Progress) -> Control,
+) -> Separation {
     let n = pos.len();
     let mut push = vec![Vec2::ZERO; n];
     for step in 0..SEPARATION_STEPS.min(cap) {
+        if stop_asked(observe, outcome.iterations, Real::INFINITY) {
+            return Separation::Interrupted;
+        }
         state.list.update(&state.bx, pos, &state.radii, 0.0);
         push.fill(Vec2::ZERO);
         for p in state.list.pairs() {
@@ -403,7 +408,7 @@ fn separate_overlaps(
             }
         }
         if push.iter().all(|v| v.length_squared() < 1e-30) {
-            return None;
+            return Separation::Failed;
         }
         for (p, v) in pos.iter_mut().zip(&push) {
             *p += *v;
@@ -411,11 +416,21 @@ fn separate_overlaps(
         outcome.iterations += 1;
         if step % 5 == 4 {
             if let Ok(c) = state.evaluate(pos, start) {
-                return Some(c);
+                return Separation::Solved(Box::new(c));
             }
         }
     }
-    None
+    Separation::Failed
+}
+
+/// How [`separate_overlaps`] ended.
+enum Separation {
+    /// The force solve succeeded: the candidates with their forces.
+    Solved(Box<ContactStore>),
+    /// The steps ran out, or the overlaps stopped moving, with the solve still failing.
+    Failed,
+    /// The observer asked to stop.
+    Interrupted,
 }
 
 fn write_back(foam: &mut Foam, pos: &[Vec2], cand: &ContactStore) {
@@ -546,9 +561,15 @@ pub(crate) fn relax(
             &start,
             &mut outcome,
             params.max_iterations,
+            observe,
         ) {
-            Some(c) => c,
-            None => {
+            Separation::Solved(c) => *c,
+            Separation::Interrupted => {
+                outcome.stop = StopReason::Interrupted;
+                outcome.kept_start = true;
+                return (outcome, state.work);
+            }
+            Separation::Failed => {
                 // The separation ran into the iteration cap before it ran out of steps.
                 outcome.stop = if outcome.iterations >= params.max_iterations
                     && params.max_iterations < SEPARATION_STEPS

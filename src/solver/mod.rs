@@ -294,7 +294,9 @@ pub struct SolveReport {
 pub struct Progress {
     /// Iterations so far (FIRE steps, or paper iterations).
     pub iterations: usize,
-    /// Largest net force |eq. 13| of the current iterate (γ).
+    /// Largest net force |eq. 13| of the current iterate (γ); infinite while the default
+    /// schemes push the overlapping disks of a start beyond the validity limit apart (no
+    /// contact forces exist yet, so there is no net force).
     pub max_net_force: Real,
     /// The liquid fraction being relaxed, where a continuation in φ
     /// ([`relax_at`]) walks through several; `None` for a single relaxation.
@@ -464,10 +466,13 @@ mod tests {
                 ..SolverParams::default()
             };
             let mut seen = Vec::new();
+            let mut solved = false;
             let report = relax_observed(&mut foam, &params, &mut |p| {
                 seen.push(p.iterations);
-                assert!(p.max_net_force.is_finite() && p.max_net_force > 0.0);
-                if p.iterations >= 5 {
+                // Overlap-separating steps (infinite net force) come first, if any.
+                assert!(p.max_net_force > 0.0 && (p.max_net_force.is_finite() || !solved));
+                solved |= p.max_net_force.is_finite();
+                if p.iterations >= 5 && solved {
                     Control::Stop
                 } else {
                     Control::Continue
@@ -513,6 +518,36 @@ mod tests {
         fine.set_liquid_fraction(0.2).unwrap();
         let report = relax(&mut fine, &SolverParams::default());
         assert!(report.converged && !report.kept_start);
+    }
+
+    /// The same start: its overlap-separating steps are shown to the observer (infinite net
+    /// force, no forces exist yet) and stop when asked, keeping the start.
+    #[test]
+    fn the_overlap_separating_steps_are_observed_and_can_be_stopped() {
+        let mut foam = crate::generate::random_unjammed(500, 0.2, 0.2, 1).unwrap();
+        foam.set_liquid_fraction(0.14).unwrap();
+        let start = foam.positions().to_vec();
+        for scheme in [Scheme::Fire, Scheme::Newton] {
+            let params = SolverParams {
+                scheme,
+                ..SolverParams::default()
+            };
+            let mut seen = Vec::new();
+            let report = relax_observed(&mut foam, &params, &mut |p| {
+                assert!(p.max_net_force.is_infinite(), "{scheme}: {p:?}");
+                seen.push(p.iterations);
+                if p.iterations >= 7 {
+                    Control::Stop
+                } else {
+                    Control::Continue
+                }
+            });
+            assert_eq!(report.stop, StopReason::Interrupted, "{scheme}");
+            assert!(report.kept_start && !report.converged, "{scheme}");
+            assert_eq!(seen, (0..=7).collect::<Vec<_>>(), "{scheme}");
+            assert_eq!(report.iterations, 7, "{scheme}");
+            assert_eq!(foam.positions(), &start[..], "{scheme}");
+        }
     }
 
     #[test]

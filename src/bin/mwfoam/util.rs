@@ -384,14 +384,22 @@ impl<'a> Watch<'a> {
                     .phi
                     .map(|phi| format!(" at φ = {phi}"))
                     .unwrap_or_default();
-                log!(
-                    "{label}: {} {}{at}, max net force {:.3e}{} (tolerance {:.1e}), {t:.0} s",
-                    p.iterations,
-                    self.steps,
-                    p.max_net_force,
-                    self.unit,
-                    self.tolerance
-                );
+                if p.max_net_force.is_finite() {
+                    log!(
+                        "{label}: {} {}{at}, max net force {:.3e}{} (tolerance {:.1e}), {t:.0} s",
+                        p.iterations,
+                        self.steps,
+                        p.max_net_force,
+                        self.unit,
+                        self.tolerance
+                    );
+                } else {
+                    log!(
+                        "{label}: {} {}{at}, pushing overlapping disks apart (the start is beyond the validity limit of eq. 10), {t:.0} s",
+                        p.iterations,
+                        self.steps,
+                    );
+                }
             }
         }
         Control::Continue
