@@ -4,7 +4,8 @@
 //! compressed to φ = 0.2, 0.17, 0.155, 0.145, 0.14, relaxed at each; prints FIRE steps and
 //! wall time per step. With `FILE PHI` instead: the foam of FILE (XYZ or state) relaxed at
 //! PHI, e.g. a `generate --packed` start. Parameters from the environment: DTMAX, NMIN,
-//! ALPHA, FALPHA, FINC, FDEC (defaults: SolverParams::default()).
+//! ALPHA, FALPHA, FINC, FDEC, REGION (`FireParams::region_bubbles`) (defaults:
+//! SolverParams::default()).
 //!
 //! `cargo run --release --example fire_tuning -- 300`
 //! `FALPHA=0.99 cargo run --release --example fire_tuning -- 300`
@@ -33,6 +34,9 @@ fn main() {
     }
     if let Some(v) = read("FDEC") {
         params.fire.f_dec = v;
+    }
+    if let Some(v) = read("REGION") {
+        params.fire.region_bubbles = v as usize;
     }
     if let [file, phi] = &args[..] {
         let phi: f64 = phi.parse().expect("PHI");

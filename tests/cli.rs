@@ -63,6 +63,7 @@ fn help_of_every_subcommand_teaches_its_flags() {
                 "--scheme",
                 "--tolerance",
                 "--max-iterations",
+                "--fire-regions",
                 "--box",
                 "--threads",
                 "--output",
@@ -208,6 +209,32 @@ fn generate_then_relax_writes_the_contract_keys() {
     let w = json(&again);
     assert_eq!(w["converged"], Value::Bool(true));
     assert_eq!(w["seed"], 3);
+}
+
+/// `relax --fire-regions M` relaxes in FIRE regions, records M in the state's parameters and
+/// reaches an equilibrium (the library's tests check it against every condition); the
+/// default records 0.
+#[test]
+fn relax_in_fire_regions_records_the_region_size() {
+    let dir = Scratch::new("regions");
+    let start = generate(&dir, 400, 0.2, 5);
+    let (one, four) = (dir.path("one.json"), dir.path("four.json"));
+    ok(&["relax", s(&start), "--phi", "0.16", "-o", s(&one)]);
+    ok(&[
+        "relax",
+        s(&start),
+        "--phi",
+        "0.16",
+        "--fire-regions",
+        "100",
+        "-o",
+        s(&four),
+    ]);
+    let (a, b) = (json(&one), json(&four));
+    assert_eq!(a["parameters"]["fire"]["region_bubbles"], 0);
+    assert_eq!(b["parameters"]["fire"]["region_bubbles"], 100);
+    assert_eq!(b["converged"], Value::Bool(true), "{}", b["reason"]);
+    assert_ne!(a["iterations"], b["iterations"], "the regions took the same path");
 }
 
 /// `relax -o x.xyz` writes the relaxed state as extended XYZ (docs/formats.md), with the

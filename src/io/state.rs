@@ -33,7 +33,7 @@
 //! | `contact_details` | [{i, j, shift, force, x_ij, x_ji}, …] | contact c joins bubble i to the image `shift` = [sx, sy] of bubble j (vector c_j + (sx Lx, sy Ly) − c_i); `x_ij` is the deformation of the lower index i, `x_ji` that of j |
 //! | `bubble_energy` | [ε_0, …] | energy of every bubble, eq. (18) |
 //! | `scheme` | string | `fire` or `paper` |
-//! | `parameters` | object | the [`crate::solver::SolverParams`]: `tolerance` (net force), `relative_tolerance` (net force / mean contact force, 0 = off), `deformation_tolerance`, `overlap_tolerance`, `negative_force_tolerance`, `max_iterations`, `skin`, `paper` {`damping`, `step`}, `fire` {`dt_initial`, `dt_max`, `n_min`, `f_inc`, `f_dec`, `alpha_start`, `f_alpha`, `reuse_blocks`} |
+//! | `parameters` | object | the [`crate::solver::SolverParams`]: `tolerance` (net force), `relative_tolerance` (net force / mean contact force, 0 = off), `deformation_tolerance`, `overlap_tolerance`, `negative_force_tolerance`, `max_iterations`, `skin`, `paper` {`damping`, `step`}, `fire` {`dt_initial`, `dt_max`, `n_min`, `f_inc`, `f_dec`, `alpha_start`, `f_alpha`, `reuse_blocks`, `region_bubbles`} |
 //! | `seed` | integer or null | the seed that generated the configuration |
 //! | `command` | string or null | the command line that made the file |
 //!
@@ -165,6 +165,8 @@ pub struct FireRecord {
     pub f_alpha: Real,
     /// Whether g-matrix blocks are reused between steps ([`FireParams::reuse_blocks`]).
     pub reuse_blocks: bool,
+    /// Bubbles per FIRE region ([`FireParams::region_bubbles`]; 0: one region).
+    pub region_bubbles: usize,
 }
 
 impl Default for FireRecord {
@@ -179,6 +181,7 @@ impl Default for FireRecord {
             alpha_start: f.alpha_start,
             f_alpha: f.f_alpha,
             reuse_blocks: f.reuse_blocks,
+            region_bubbles: f.region_bubbles,
         }
     }
 }
@@ -237,6 +240,7 @@ impl From<&SolverParams> for ParamsRecord {
                 alpha_start: p.fire.alpha_start,
                 f_alpha: p.fire.f_alpha,
                 reuse_blocks: p.fire.reuse_blocks,
+                region_bubbles: p.fire.region_bubbles,
             },
         }
     }
@@ -269,6 +273,7 @@ impl ParamsRecord {
                 alpha_start: self.fire.alpha_start,
                 f_alpha: self.fire.f_alpha,
                 reuse_blocks: self.fire.reuse_blocks,
+                region_bubbles: self.fire.region_bubbles,
             },
         }
     }

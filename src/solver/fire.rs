@@ -31,6 +31,7 @@ use super::forces::{
     ForceSolveFailure, ForceSolveSettings, ForceSolveWork, ForceSolver, THREADS_MIN_BUBBLES,
 };
 use super::newton::NewtonStep;
+use super::regions::{FireRegions, Regions};
 use super::{stop_asked, Control, Progress, SchemeOutcome, SolverParams, StopReason};
 use crate::contacts::{ContactStore, Side};
 use crate::foam::Foam;
@@ -586,12 +587,11 @@ pub(crate) fn relax(
     outcome.contact_changes += active_changes(&start, &cand);
     let mut velocity = vec![Vec2::ZERO; n];
     let mut net = Vec::with_capacity(n);
-    let mut dt = fp.dt_initial;
-    let mut alpha = fp.alpha_start;
-    let mut positive_steps = 0usize;
+    let regions = Regions::new(&state.bx, &pos, fp.region_bubbles);
+    let mut fire = FireRegions::new(regions, &fp);
     let mut trial = pos.clone();
     let mut trend: Vec<Real> = Vec::new();
-    let mut dt_last = dt;
+    let mut scaled_trend: Vec<Real> = Vec::new();
     let mut failures_in_a_row = 0usize;
     let mut last_failure: Option<Box<(ContactStore, ForceSolveFailure)>> = None;
     let mut newton = newton.then(|| NewtonDriver {
@@ -665,54 +665,33 @@ pub(crate) fn relax(
             }
         }
         outcome.iterations += 1;
-        // FIRE: mix the velocity towards the force while the power is positive. The three
-        // sums in one pass, each in bubble order.
-        let (mut power, mut v_sq, mut f_sq) = (0.0, 0.0, 0.0);
-        for (f, v) in net.iter().zip(&velocity) {
-            power += f.dot(*v);
-            v_sq += v.length_squared();
-            f_sq += f.length_squared();
-        }
-        if power > 0.0 {
-            let (v_norm, f_norm) = (v_sq.sqrt(), f_sq.sqrt());
-            let mix = |(v, f): (&mut Vec2, &Vec2)| {
-                *v = (1.0 - alpha) * *v + alpha * v_norm / f_norm * *f;
-            };
-            if parallel {
-                crate::team::for_each_mut(&mut velocity, |b, v| mix((v, &net[b])));
-            } else {
-                velocity.iter_mut().zip(&net).for_each(mix);
-            }
-            positive_steps += 1;
-            if positive_steps > fp.n_min {
-                dt = (dt * fp.f_inc).min(fp.dt_max);
-                alpha *= fp.f_alpha;
-            }
-        } else {
-            positive_steps = 0;
-            dt *= fp.f_dec;
-            alpha = fp.alpha_start;
-            velocity.fill(Vec2::ZERO);
+        // FIRE in every region (`solver::regions`): mix the velocity towards the force while
+        // the region's power is positive, restart the region's motion where it is not.
+        let (any_restarted, all_restarted) = fire.mix(&fp, &net, &mut velocity, parallel);
+        if all_restarted {
             trend.clear();
         }
-        let advance = |((t, p), (v, f)): ((&mut Vec2, &Vec2), (&mut Vec2, &Vec2))| {
-            *v += dt * *f;
-            *t = *p + dt * *v;
-        };
-        if parallel {
-            crate::team::for_each_mut_pair(&mut trial, &mut velocity, |b, t, v| {
-                advance(((t, &pos[b]), (v, &net[b])))
-            });
-        } else {
-            trial
-                .iter_mut()
-                .zip(&pos)
-                .zip(velocity.iter_mut().zip(&net))
-                .for_each(advance);
-        }
+        fire.advance(&pos, &net, &mut velocity, &mut trial, parallel);
         // Warm start along the last step's change of every force, scaled to this step's dt
-        // (cleared wherever the motion restarts or the forces were solved otherwise).
-        let predictor = (trend.len() == cand.len()).then(|| (&trend[..], dt / dt_last));
+        // (none where the motion restarted or the forces were solved otherwise). With
+        // several regions each contact takes the dt of its first bubble's region.
+        let predictor = if trend.len() != cand.len() {
+            None
+        } else if fire.regions().count() == 1 {
+            Some((&trend[..], fire.dt[0] / fire.dt_last[0]))
+        } else {
+            let regions = fire.regions();
+            scaled_trend.clear();
+            scaled_trend.extend(trend.iter().zip(&cand.i).map(|(t, &i)| {
+                let r = regions.of(i as usize);
+                if any_restarted && fire.restarted(r) {
+                    0.0
+                } else {
+                    t * (fire.dt[r] / fire.dt_last[r])
+                }
+            }));
+            Some((&scaled_trend[..], 1.0))
+        };
         match state.evaluate_predicted(&trial, &cand, predictor) {
             Ok(next) => {
                 // Both sorted by key, as evaluate makes every store.
@@ -723,7 +702,7 @@ pub(crate) fn relax(
                 };
                 cand = next;
                 std::mem::swap(&mut trend, &mut state.change);
-                dt_last = dt;
+                fire.step_accepted();
                 std::mem::swap(&mut pos, &mut trial);
                 failures_in_a_row = 0;
             }
@@ -733,9 +712,7 @@ pub(crate) fn relax(
                 last_failure = Some(failed);
                 velocity.fill(Vec2::ZERO);
                 trend.clear();
-                dt *= 0.5;
-                positive_steps = 0;
-                alpha = fp.alpha_start;
+                fire.step_refused(&fp);
                 if failures_in_a_row >= 30 {
                     break;
                 }
@@ -874,17 +851,26 @@ mod tests {
             .map(|(b, p)| *p + 2e-3 * Vec2::new((b as Real * 1.7).sin(), (b as Real * 0.9).cos()))
             .collect();
         start.set_positions(&pos);
-        let params = crate::solver::SolverParams {
+        let one_region = crate::solver::SolverParams {
             max_iterations: 25,
             ..Default::default()
         };
+        // The same with 16 FIRE regions of about 1000 bubbles (`solver::regions`).
+        let mut regions = one_region;
+        regions.fire.region_bubbles = 1000;
+        for params in [one_region, regions] {
+            same_bits_on_any_thread_count(&start, &params);
+        }
+    }
+
+    fn same_bits_on_any_thread_count(start: &crate::foam::Foam, params: &SolverParams) {
         let run = |threads: usize| {
             let mut foam = start.clone();
             let report = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
                 .expect("pool")
-                .install(|| crate::solver::relax(&mut foam, &params));
+                .install(|| crate::solver::relax(&mut foam, params));
             (foam, report.iterations, report.contact_changes)
         };
         let (one, iterations, changes) = run(1);
@@ -917,5 +903,34 @@ mod tests {
                 "{threads} threads: different bits"
             );
         }
+    }
+
+    /// A packed 1000-bubble foam relaxed in four FIRE regions reaches an equilibrium that
+    /// passes every condition (A)–(D), as one region does; the regions take their own path
+    /// (another step count) to it.
+    #[test]
+    fn a_relaxation_in_regions_reaches_a_checked_equilibrium() {
+        let start = crate::generate::soft_disk_packing_in(1000, 0.2, 0.14, 1.0, 1)
+            .expect("packing")
+            .foam;
+        let mut params = SolverParams::default();
+        let mut whole = start.clone();
+        let one = crate::solver::relax(&mut whole, &params);
+        params.fire.region_bubbles = 250;
+        let mut foam = start.clone();
+        let report = crate::solver::relax(&mut foam, &params);
+        assert!(one.converged && report.converged, "{}", report.stop);
+        assert_ne!(report.iterations, one.iterations);
+        let tol = crate::equilibrium::Tolerances::default();
+        let c = crate::equilibrium::check(&foam);
+        assert!(c.passes(&tol), "{:?}", c.failure(&tol));
+        let (e1, e) = (
+            crate::analysis::energy_per_bubble(&whole),
+            crate::analysis::energy_per_bubble(&foam),
+        );
+        assert!(
+            (e - e1).abs() < 1e-2 * e1,
+            "energy per bubble {e} against {e1}"
+        );
     }
 }

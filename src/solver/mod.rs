@@ -20,6 +20,7 @@ mod fire;
 pub mod forces;
 mod newton;
 mod paper;
+mod regions;
 
 pub use continuation::{relax_at, PhiRelaxation, PHI_STEP, PHI_STEP_MIN};
 
@@ -123,6 +124,10 @@ pub struct FireParams {
     /// stays below the step's force-solve tolerance (`solver::forces`). Default true; the
     /// state judged converged is always solved with every block rebuilt.
     pub reuse_blocks: bool,
+    /// Bubbles per FIRE region (`solver/regions.rs`): each region has its own power test,
+    /// time step, mixing and restarts. 0 makes the whole foam one region. Foams with fewer
+    /// than two regions' worth of bubbles are one region whatever this is.
+    pub region_bubbles: usize,
 }
 
 impl Default for FireParams {
@@ -136,6 +141,7 @@ impl Default for FireParams {
             alpha_start: 0.25,
             f_alpha: 0.9,
             reuse_blocks: true,
+            region_bubbles: 0,
         }
     }
 }

@@ -325,6 +325,13 @@ pub struct SolveArgs {
     /// Iteration cap per relaxation (FIRE steps or paper iterations).
     #[arg(long, default_value_t = 200_000, value_name = "K")]
     pub max_iterations: usize,
+    /// FIRE in regions of about M bubbles (schemes `fire` and `newton`): the box is cut into
+    /// the cells of a coarse grid, each with its own power test, time step, mixing and
+    /// restarts, so a rearrangement in one part of a large foam does not stop the motion
+    /// everywhere. 0 (the default) is FIRE over the whole foam; a foam of fewer than 2M
+    /// bubbles is one region. BENCHMARKS.md, "Large jammed foams", has the measurements.
+    #[arg(long, default_value_t = 0, value_name = "M")]
+    pub fire_regions: usize,
     /// Worker threads (default: all cores; more than the cores are clamped to them). A
     /// relaxation of 16 384 bubbles or more shares
     /// them (the per-bubble blocks of eq. 10 are built and applied in parallel); a smaller

@@ -63,6 +63,7 @@ pub fn solver_params(s: &SolveArgs) -> SolverParams {
         ..SolverParams::default()
     };
     p.tolerances.net_force = s.tolerance;
+    p.fire.region_bubbles = s.fire_regions;
     p
 }
 
