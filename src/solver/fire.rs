@@ -7,7 +7,9 @@
 //! eq. (11) on every contact, F ≥ 0, and F = 0 exactly where the profiles do not overlap,
 //! warm-started from the last step's forces extrapolated along their last change;
 //! (3) moves the centres by FIRE (Bitzek et al. 2006) with the net force of eq. (13) as the
-//! force, until the largest net force is below the tolerance (condition D).
+//! force, until the largest net force is below the tolerance (condition D). FIRE's power
+//! test, time step and mixing are those of the whole foam, or of each region of
+//! `FireParams::region_bubbles` bubbles (`--fire-regions`, [`super::regions`]).
 //!
 //! Departures from section 4 of the paper, and why (docs/physics.md, Reference 4): the split of
 //! a deformation between the two bubbles of a contact follows from eq. (10) instead of the
