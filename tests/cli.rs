@@ -234,7 +234,10 @@ fn relax_in_fire_regions_records_the_region_size() {
     assert_eq!(a["parameters"]["fire"]["region_bubbles"], 0);
     assert_eq!(b["parameters"]["fire"]["region_bubbles"], 100);
     assert_eq!(b["converged"], Value::Bool(true), "{}", b["reason"]);
-    assert_ne!(a["iterations"], b["iterations"], "the regions took the same path");
+    assert_ne!(
+        a["iterations"], b["iterations"],
+        "the regions took the same path"
+    );
 }
 
 /// `relax -o x.xyz` writes the relaxed state as extended XYZ (docs/formats.md), with the
