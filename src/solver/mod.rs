@@ -497,14 +497,19 @@ mod tests {
         }
     }
 
-    /// The 500-bubble unjammed foam of seed 1 compressed 0.2 → 0.14 in one affine step has
-    /// overlaps beyond eq. (10) that pushing apart does not relieve in time: no iterate is
-    /// accepted, the foam is the start and the report says so; a foam that converges has
-    /// `kept_start` false.
-    #[test]
-    fn a_start_that_cannot_be_solved_is_kept_and_reported_as_such() {
+    /// The 500-bubble unjammed foam of seed 1 compressed 0.2 → 0.14 in one affine step.
+    fn start_past_the_validity_limit() -> Foam {
         let mut foam = crate::generate::random_unjammed(500, 0.2, 0.2, 1).unwrap();
         foam.set_liquid_fraction(0.14).unwrap();
+        foam
+    }
+
+    /// That start has overlaps beyond eq. (10) that pushing apart does not relieve in time:
+    /// no iterate is accepted, the foam is the start and the report says so; a foam that
+    /// converges has `kept_start` false.
+    #[test]
+    fn a_start_that_cannot_be_solved_is_kept_and_reported_as_such() {
+        let mut foam = start_past_the_validity_limit();
         let start = foam.positions().to_vec();
         for scheme in [Scheme::Fire, Scheme::Newton] {
             let params = SolverParams {
@@ -530,8 +535,7 @@ mod tests {
     /// force, no forces exist yet) and stop when asked, keeping the start.
     #[test]
     fn the_overlap_separating_steps_are_observed_and_can_be_stopped() {
-        let mut foam = crate::generate::random_unjammed(500, 0.2, 0.2, 1).unwrap();
-        foam.set_liquid_fraction(0.14).unwrap();
+        let mut foam = start_past_the_validity_limit();
         let start = foam.positions().to_vec();
         for scheme in [Scheme::Fire, Scheme::Newton] {
             let params = SolverParams {
