@@ -669,7 +669,7 @@ pub(crate) fn relax(
         outcome.iterations += 1;
         // FIRE in every region (`solver::regions`): mix the velocity towards the force while
         // the region's power is positive, restart the region's motion where it is not.
-        let (any_restarted, all_restarted) = fire.mix(&fp, &net, &mut velocity, parallel);
+        let all_restarted = fire.mix(&fp, &net, &mut velocity, parallel);
         if all_restarted {
             trend.clear();
         }
@@ -686,7 +686,7 @@ pub(crate) fn relax(
             scaled_trend.clear();
             scaled_trend.extend(trend.iter().zip(&cand.i).map(|(t, &i)| {
                 let r = regions.of(i as usize);
-                if any_restarted && fire.restarted(r) {
+                if fire.restarted(r) {
                     0.0
                 } else {
                     t * (fire.dt[r] / fire.dt_last[r])

@@ -103,14 +103,14 @@ impl FireRegions {
     /// FIRE's mixing step: in each region with positive power, v ← (1 − α) v + α (|v|/|N|) N
     /// and, after `n_min` such steps in a row, dt grows by `f_inc` (to `dt_max`) and α decays
     /// by `f_alpha`; in each region without, its velocities are zeroed, dt shrinks by `f_dec`
-    /// and α is reset. Returns (any region restarted, every region restarted).
+    /// and α is reset. Returns whether every region restarted.
     pub(crate) fn mix(
         &mut self,
         fp: &FireParams,
         net: &[Vec2],
         velocity: &mut [Vec2],
         parallel: bool,
-    ) -> (bool, bool) {
+    ) -> bool {
         self.power.fill(0.0);
         self.v_sq.fill(0.0);
         self.f_sq.fill(0.0);
@@ -159,9 +159,7 @@ impl FireRegions {
                 }
             }
         }
-        let any = self.restarted.iter().any(|&r| r);
-        let all = self.restarted.iter().all(|&r| r);
-        (any, all)
+        self.restarted.iter().all(|&r| r)
     }
 
     /// The explicit step of every bubble with its region's dt: v += dt N, trial = pos + dt v.
@@ -250,8 +248,8 @@ mod tests {
         let net = vec![Vec2::new(1.0, 0.0), Vec2::new(1.0, 0.0)];
         // Bubble 0 moves with its force, bubble 1 against it.
         let mut velocity = vec![Vec2::new(0.5, 0.5), Vec2::new(-0.5, 0.0)];
-        let (any, all) = fire.mix(&fp, &net, &mut velocity, false);
-        assert!(any && !all);
+        let all = fire.mix(&fp, &net, &mut velocity, false);
+        assert!(!all);
         assert!(!fire.restarted(0) && fire.restarted(1));
         let a = fp.alpha_start;
         let expected = (1.0 - a) * Vec2::new(0.5, 0.5) + a * (0.5 as Real).sqrt() * net[0];
