@@ -384,22 +384,21 @@ impl<'a> Watch<'a> {
                     .phi
                     .map(|phi| format!(" at φ = {phi}"))
                     .unwrap_or_default();
-                if p.max_net_force.is_finite() {
-                    log!(
-                        "{label}: {} {}{at}, max net force {:.3e}{} (tolerance {:.1e}), {t:.0} s",
-                        p.iterations,
-                        self.steps,
-                        p.max_net_force,
-                        self.unit,
-                        self.tolerance
-                    );
+                let state = if p.max_net_force.is_finite() {
+                    format!(
+                        "max net force {:.3e}{} (tolerance {:.1e})",
+                        p.max_net_force, self.unit, self.tolerance
+                    )
                 } else {
-                    log!(
-                        "{label}: {} {}{at}, pushing overlapping disks apart (the start is beyond the validity limit of eq. 10), {t:.0} s",
-                        p.iterations,
-                        self.steps,
-                    );
-                }
+                    "pushing overlapping disks apart (the start is beyond the validity limit \
+                     of eq. 10)"
+                        .to_string()
+                };
+                log!(
+                    "{label}: {} {}{at}, {state}, {t:.0} s",
+                    p.iterations,
+                    self.steps
+                );
             }
         }
         Control::Continue
