@@ -251,6 +251,9 @@ impl EnsembleSettings {
         if let Some(s) = self.snapshot_phi {
             c.push_str(&format!(" --snapshot {s}"));
         }
+        if p.fire.region_bubbles != 0 {
+            c.push_str(&format!(" --fire-regions {}", p.fire.region_bubbles));
+        }
         c
     }
 
@@ -684,5 +687,21 @@ mod tests {
             .flat_map(|m| (0..1000).map(move |k| member_seed(m, k)))
             .collect();
         assert_eq!(seeds.len(), 3000);
+    }
+
+    /// The command that reproduces an ensemble names FIRE's regions when they were asked for
+    /// (they change every trajectory), and only then.
+    #[test]
+    fn the_reproducing_command_names_the_fire_regions() {
+        let mut request = EnsembleRequest {
+            members: 2,
+            n: 30,
+            ..EnsembleRequest::default()
+        };
+        let plain = EnsembleSettings::new(&request).unwrap().command();
+        assert!(!plain.contains("--fire-regions"), "{plain}");
+        request.params.fire.region_bubbles = 300;
+        let regions = EnsembleSettings::new(&request).unwrap().command();
+        assert_eq!(regions, format!("{plain} --fire-regions 300"));
     }
 }
