@@ -126,6 +126,7 @@ class Foam:
         scheme: Optional[str] = None,
         tolerance: Optional[float] = None,
         max_iterations: Optional[int] = None,
+        fire_regions: Optional[int] = None,
         threads: Optional[int] = None,
         stop: Optional[Stop] = None,
     ) -> Result:
@@ -133,7 +134,9 @@ class Foam:
 
         ``phi``: first rescale box and centres affinely to this liquid fraction. ``scheme``:
         "fire" (default), "newton" or "paper". ``tolerance``: largest net force allowed (γ,
-        default 1e-4). ``max_iterations``: default 200 000. ``threads``: default all cores.
+        default 1e-4). ``max_iterations``: default 200 000. ``fire_regions``: FIRE in regions
+        of about that many bubbles, as ``--fire-regions`` (default 0: one region; the other
+        functions take it too). ``threads``: default all cores.
         Not converging is a result, not an exception. The GIL is released; on Ctrl-C the
         relaxation stops at its next iteration, the foam keeps the iterate reached, and
         ``KeyboardInterrupt`` propagates with the interrupted ``Result`` as ``.result``.
@@ -175,6 +178,7 @@ def sweep(
     scheme: Optional[str] = None,
     tolerance: Optional[float] = None,
     max_iterations: Optional[int] = None,
+    fire_regions: Optional[int] = None,
     threads: Optional[int] = None,
     stop: Optional[Stop] = None,
     box: Optional[Tuple[float, float]] = None,
@@ -200,6 +204,7 @@ def ensemble(
     scheme: Optional[str] = None,
     tolerance: Optional[float] = None,
     max_iterations: Optional[int] = None,
+    fire_regions: Optional[int] = None,
     shard: Optional[Tuple[int, int]] = None,
     threads: Optional[int] = None,
     stop: Optional[Stop] = None,
@@ -220,6 +225,7 @@ def hexagonal(
     scheme: Optional[str] = None,
     tolerance: Optional[float] = None,
     max_iterations: Optional[int] = None,
+    fire_regions: Optional[int] = None,
     threads: Optional[int] = None,
     stop: Optional[Stop] = None,
 ) -> _Table:

@@ -163,6 +163,7 @@ fn solver_params(
     scheme: Option<&str>,
     tolerance: Option<f64>,
     max_iterations: Option<usize>,
+    fire_regions: Option<usize>,
 ) -> PyResult<SolverParams> {
     let mut params = SolverParams::default();
     if let Some(s) = scheme {
@@ -178,6 +179,9 @@ fn solver_params(
     }
     if let Some(k) = max_iterations {
         params.max_iterations = k;
+    }
+    if let Some(m) = fire_regions {
+        params.fire.region_bubbles = m;
     }
     Ok(params)
 }
@@ -394,7 +398,9 @@ impl PyFoam {
     /// fraction (radii fixed); scheme: "fire" (the default), "newton" or "paper";
     /// tolerance: the largest net force allowed, in γ (default 1e-4, the paper's; the other
     /// equilibrium conditions are checked too); max_iterations: the iteration cap (default
-    /// 200 000); threads: worker threads (default all cores; results do not depend on it);
+    /// 200 000); fire_regions: FIRE in regions of about that many bubbles, as `mwfoam relax
+    /// --fire-regions` (default 0: one region; `sweep`, `ensemble` and `hexagonal` take it
+    /// too); threads: worker threads (default all cores; results do not depend on it);
     /// stop: a `Stop` token that ends the relaxation at its next iteration. None means the
     /// library's default.
     ///
@@ -403,7 +409,7 @@ impl PyFoam {
     /// signal handler) it stops at the next iteration, the foam keeps the iterate reached
     /// (relaxing it again continues), and the exception propagates with the interrupted
     /// `Result` as its attribute `result`. Bad arguments raise `ValueError`.
-    #[pyo3(signature = (phi=None, scheme=None, tolerance=None, max_iterations=None, threads=None, stop=None))]
+    #[pyo3(signature = (phi=None, scheme=None, tolerance=None, max_iterations=None, fire_regions=None, threads=None, stop=None))]
     #[allow(clippy::too_many_arguments)]
     fn relax(
         &mut self,
@@ -412,10 +418,11 @@ impl PyFoam {
         scheme: Option<&str>,
         tolerance: Option<f64>,
         max_iterations: Option<usize>,
+        fire_regions: Option<usize>,
         threads: Option<usize>,
         stop: Option<PyRef<'_, Stop>>,
     ) -> PyResult<RelaxResult> {
-        let params = solver_params(scheme, tolerance, max_iterations)?;
+        let params = solver_params(scheme, tolerance, max_iterations, fire_regions)?;
         let stop = token(stop.as_deref());
         let foam = &mut self.foam;
         let (report, raised) = run_watched(py, &stop, || {
@@ -797,7 +804,7 @@ fn with_table(py: Python<'_>, e: PyErr, table: &Bound<'_, PyDict>) -> PyResult<P
 /// returned (the step in progress is abandoned, a rerun redoes it); on Ctrl-C the
 /// `KeyboardInterrupt` propagates with that table as its attribute `table`.
 #[pyfunction]
-#[pyo3(signature = (start, out, phi_from=0.18, phi_to=0.12, step=0.001, scheme=None, tolerance=None, max_iterations=None, threads=None, stop=None, r#box=None))]
+#[pyo3(signature = (start, out, phi_from=0.18, phi_to=0.12, step=0.001, scheme=None, tolerance=None, max_iterations=None, fire_regions=None, threads=None, stop=None, r#box=None))]
 #[allow(clippy::too_many_arguments)]
 fn sweep<'py>(
     py: Python<'py>,
@@ -809,11 +816,12 @@ fn sweep<'py>(
     scheme: Option<&str>,
     tolerance: Option<f64>,
     max_iterations: Option<usize>,
+    fire_regions: Option<usize>,
     threads: Option<usize>,
     stop: Option<PyRef<'py, Stop>>,
     r#box: Option<(f64, f64)>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let params = solver_params(scheme, tolerance, max_iterations)?;
+    let params = solver_params(scheme, tolerance, max_iterations, fire_regions)?;
     let phis = study::phi_grid(phi_from, phi_to, step).map_err(study_error)?;
     study::sweep::check_state_names(&phis, step).map_err(study_error)?;
     let (origin, sweep_start) = match start.extract::<PyRef<'py, PyFoam>>() {
@@ -835,11 +843,12 @@ fn sweep<'py>(
     };
     let description = format!(
         "mwfoam.sweep({origin}, {:?}, phi_from={phi_from}, phi_to={phi_to}, step={step}, \
-         scheme={:?}, tolerance={}, max_iterations={}) (Python)",
+         scheme={:?}, tolerance={}, max_iterations={}, fire_regions={}) (Python)",
         out.display().to_string(),
         params.scheme.name(),
         params.tolerances.net_force,
-        params.max_iterations
+        params.max_iterations,
+        params.fire.region_bubbles
     );
     let spec = study::SweepSpec {
         phis,
@@ -881,7 +890,7 @@ fn sweep<'py>(
 /// Members that failed raise `RuntimeError` (after the others ran; a rerun retries them),
 /// also with `table`.
 #[pyfunction]
-#[pyo3(signature = (out, members=None, n=None, polydispersity=None, seed=None, phi_from=None, phi_to=None, step=None, generate_at=None, compress_step=None, snapshot=None, scheme=None, tolerance=None, max_iterations=None, shard=None, threads=None, stop=None))]
+#[pyo3(signature = (out, members=None, n=None, polydispersity=None, seed=None, phi_from=None, phi_to=None, step=None, generate_at=None, compress_step=None, snapshot=None, scheme=None, tolerance=None, max_iterations=None, fire_regions=None, shard=None, threads=None, stop=None))]
 #[allow(clippy::too_many_arguments)]
 fn ensemble<'py>(
     py: Python<'py>,
@@ -899,6 +908,7 @@ fn ensemble<'py>(
     scheme: Option<&str>,
     tolerance: Option<f64>,
     max_iterations: Option<usize>,
+    fire_regions: Option<usize>,
     shard: Option<(usize, usize)>,
     threads: Option<usize>,
     stop: Option<PyRef<'py, Stop>>,
@@ -915,7 +925,7 @@ fn ensemble<'py>(
         generate_at: generate_at.unwrap_or(d.generate_at),
         compress_step: compress_step.unwrap_or(d.compress_step),
         snapshot: snapshot.unwrap_or(d.snapshot),
-        params: solver_params(scheme, tolerance, max_iterations)?,
+        params: solver_params(scheme, tolerance, max_iterations, fire_regions)?,
     };
     let settings = study::EnsembleSettings::new(&request).map_err(study_error)?;
     let shard = match shard {
@@ -989,7 +999,7 @@ fn ensemble<'py>(
 /// On `stop` or Ctrl-C the study ends at its next iteration with nothing written, raising
 /// `RuntimeError` resp. `KeyboardInterrupt`.
 #[pyfunction]
-#[pyo3(signature = (out=None, cols=6, rows=6, step=0.001, to=0.03, scheme=None, tolerance=None, max_iterations=None, threads=None, stop=None))]
+#[pyo3(signature = (out=None, cols=6, rows=6, step=0.001, to=0.03, scheme=None, tolerance=None, max_iterations=None, fire_regions=None, threads=None, stop=None))]
 #[allow(clippy::too_many_arguments)]
 fn hexagonal<'py>(
     py: Python<'py>,
@@ -1001,6 +1011,7 @@ fn hexagonal<'py>(
     scheme: Option<&str>,
     tolerance: Option<f64>,
     max_iterations: Option<usize>,
+    fire_regions: Option<usize>,
     threads: Option<usize>,
     stop: Option<PyRef<'py, Stop>>,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -1009,7 +1020,7 @@ fn hexagonal<'py>(
         rows,
         step,
         to,
-        params: solver_params(scheme, tolerance, max_iterations)?,
+        params: solver_params(scheme, tolerance, max_iterations, fire_regions)?,
     };
     spec.check().map_err(study_error)?;
     let stop = token(stop.as_deref());

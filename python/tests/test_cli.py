@@ -45,6 +45,28 @@ def test_a_relaxation_writes_the_state_the_cli_writes(tmp_path, cli, scheme):
     assert again_py == again_cli
 
 
+def test_fire_regions_are_the_cli_s_fire_regions(tmp_path, cli):
+    cli("generate", "--n", 80, "--polydispersity", 0.2, "--phi", 0.2, "--seed", 3,
+        "-o", "start.json", cwd=tmp_path)
+    cli("relax", "start.json", "--phi", 0.15, "--fire-regions", 20, "--tolerance", 1e-6,
+        "-o", "cli.json", cwd=tmp_path)
+
+    foam = mwfoam.read(tmp_path / "start.json")
+    whole = foam.copy()
+    in_regions = foam.relax(phi=0.15, fire_regions=20, tolerance=1e-6)
+    one_region = whole.relax(phi=0.15, tolerance=1e-6)
+    foam.write(tmp_path / "py.json")
+
+    from_cli = json.loads((tmp_path / "cli.json").read_text())
+    from_py = json.loads((tmp_path / "py.json").read_text())
+    from_cli.pop("command"), from_py.pop("command")
+    assert from_py == from_cli
+    assert from_py["parameters"]["fire"]["region_bubbles"] == 20
+    # Four regions of 20 bubbles take their own path to an equilibrium.
+    assert in_regions.converged and one_region.converged
+    assert in_regions.iterations != one_region.iterations
+
+
 def test_generate_makes_the_cli_s_configuration(tmp_path, cli):
     cli("generate", "--n", 50, "--polydispersity", 0.25, "--phi", 0.22, "--seed", 11,
         "--aspect", 1.5, "-o", "start.json", cwd=tmp_path)
