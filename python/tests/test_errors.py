@@ -45,6 +45,8 @@ def test_bad_relax_arguments():
         foam.relax(threads=0)
     with pytest.raises(OverflowError):
         foam.relax(max_iterations=-1)
+    with pytest.raises(OverflowError):
+        foam.relax(fire_regions=-1)
 
 
 def test_files_that_cannot_be_read_name_the_file_and_line(tmp_path):

@@ -31,7 +31,7 @@ impl Regions {
     /// bubbles; one region if `bubbles` is 0 or the foam has fewer than two regions' worth.
     pub(crate) fn new(bx: &PeriodicBox, pos: &[Vec2], bubbles: usize) -> Self {
         let n = pos.len();
-        if bubbles == 0 || n < 2 * bubbles {
+        if bubbles == 0 || n < bubbles.saturating_mul(2) {
             return Self {
                 of: vec![0; n],
                 count: 1,
@@ -233,6 +233,8 @@ mod tests {
         // Too few bubbles for two regions, or size 0: one region.
         assert_eq!(Regions::new(&bx, &pos, 2501).count(), 1);
         assert_eq!(Regions::new(&bx, &pos, 0).count(), 1);
+        // Any size a caller can pass: twice it does not overflow.
+        assert_eq!(Regions::new(&bx, &pos, usize::MAX).count(), 1);
     }
 
     /// Two regions whose bubbles do not see each other: the one whose power is negative
