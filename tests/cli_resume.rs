@@ -488,7 +488,64 @@ fn help_says_what_a_signal_does_and_how_to_resume() {
         }
     }
     assert!(help(&["sweep", "--help"]).contains("byte for byte"));
-    assert!(help(&["relax", "--help"]).contains("writes the state it reached"));
+    let relax = help(&["relax", "--help"]);
+    for p in [
+        "writes the state it reached",
+        "--max-walltime",
+        "124",
+        "30m",
+        "resume",
+    ] {
+        assert!(
+            relax.contains(p),
+            "mwfoam relax --help does not mention {p:?}"
+        );
+    }
+}
+
+#[test]
+fn a_relaxation_at_its_max_walltime_writes_the_state_it_reached_and_exits_with_124() {
+    let s = Scratch::new("relax-walltime");
+    let d = s.path("run");
+    std::fs::create_dir_all(&d).unwrap();
+    ok_in(&d, &generate_args("200", "0.2", "1", "start.xyz"));
+    let relax = |phi: &str, extra: &[&str], out: &str| {
+        let mut args = vec!["relax", "start.xyz", "--phi", phi, "--threads", "1"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["-o", out]);
+        run_in(&d, &args)
+    };
+    // A small compression: the first force solve succeeds, so the stop at the first
+    // iteration leaves a state at φ.
+    let o = relax("0.19", &["--max-walltime", "0"], "out.json");
+    let log = stderr(&o);
+    assert_eq!(o.status.code(), Some(124), "{log}");
+    assert!(
+        log.contains(
+            "mwfoam: stopped at the --max-walltime limit of 0 s: relax stopped after 0 iterations"
+        ) && log.contains("continues from it"),
+        "{log}"
+    );
+    let state = json(&d.join("out.json"));
+    assert_eq!(state["converged"], false, "{log}");
+    assert_eq!(state["stop"], "interrupted");
+    // 0.2 → 0.15 in one step is beyond the validity limit: stopped while the overlapping
+    // disks are pushed apart, no state at φ exists, and nothing is written.
+    let o = relax("0.15", &["--max-walltime", "0"], "none.json");
+    let log = stderr(&o);
+    assert_eq!(o.status.code(), Some(124), "{log}");
+    assert!(log.contains("no file was written"), "{log}");
+    assert!(!d.join("none.json").exists());
+    // A limit the relaxation does not reach changes nothing: the same state as without one.
+    let o = relax("0.19", &["--max-walltime", "1h"], "limit.json");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = relax("0.19", &[], "plain.json");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (mut limit, mut plain) = (json(&d.join("limit.json")), json(&d.join("plain.json")));
+    assert_eq!(limit["converged"], true);
+    limit["command"].take();
+    plain["command"].take();
+    assert_eq!(limit, plain);
 }
 
 #[test]

@@ -354,12 +354,14 @@ pub struct InputArgs {
     pub box_sides: Option<Vec<f64>>,
 }
 
-/// When a long run stops by itself (shared by `sweep` and `ensemble`).
+/// When a long run stops by itself (shared by `relax`, `sweep` and `ensemble`).
 #[derive(Debug, Clone, Args)]
 pub struct StopArgs {
-    /// Start no new step (sweep) or member (ensemble) after this wall time: seconds (`90`,
-    /// `1.5`) or with units (`90s`, `30m`, `2h`, `1h30m`). The run then stops as on SIGINT,
-    /// with exit code 124; rerun the same command to resume. Results do not depend on it.
+    /// Stop after this wall time: seconds (`90`, `1.5`) or with units (`90s`, `30m`, `2h`,
+    /// `1h30m`). The run then stops as on SIGINT, with exit code 124: `relax` writes the state
+    /// it reached, which a relax of that file continues; a sweep or an ensemble starts no new
+    /// step or member and resumes when the same command is run again. Results of a sweep or
+    /// an ensemble do not depend on it.
     #[arg(long, value_name = "TIME", value_parser = crate::util::parse_duration)]
     pub max_walltime: Option<std::time::Duration>,
 }
@@ -477,10 +479,11 @@ When no state at φ can be solved at all (the first force solve fails even after
 overlap-separating steps, as past the validity limit), no file is written (an existing -o
 file is untouched), stderr says so, and the exit code is 0 as well.
 Bad input exits with 1 and one line naming the file, line and value. The relaxation is one
-solve: on SIGINT or SIGTERM it stops at the next iteration and writes the state it reached
-(converged = false, stop = interrupted, exit code 130 or 143); relaxing that file again
-continues from it. A second signal ends the process at once. Every 15 s of a long
-relaxation a progress line goes to stderr.
+solve: on SIGINT or SIGTERM, or at --max-walltime (e.g. 30m, for a batch job's time
+slot), it stops at the next iteration and writes the state it reached (converged = false,
+stop = interrupted, exit code 130, 143 or 124); relaxing that file again continues from it,
+to resume. A second signal ends the process at once. Every 15 s of a long relaxation a
+progress line goes to stderr.
 
 {UNITS}
 
@@ -497,6 +500,8 @@ pub struct RelaxArgs {
     pub phi: f64,
     #[command(flatten)]
     pub solve: SolveArgs,
+    #[command(flatten)]
+    pub stop: StopArgs,
     /// Output: the JSON state (`.json`), or extended XYZ (`.xyz`, `.extxyz`: radii, per-bubble
     /// energies, net forces, contact counts and rattlers, for OVITO and ASE; docs/formats.md);
     /// any other extension is refused.

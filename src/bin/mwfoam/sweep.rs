@@ -89,7 +89,7 @@ pub fn progress_line(step: &Step) -> String {
 }
 
 pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
-    let stop = Stop::install(None)?;
+    let stop = Stop::install(a.stop.max_walltime)?;
     let pool = thread_pool(a.solve.threads)?;
     let Input { mut foam, seed } = read_input(&a.input)?;
     let params = solver_params(&a.solve);
