@@ -126,9 +126,9 @@ class Foam:
         scheme: Optional[str] = None,
         tolerance: Optional[float] = None,
         max_iterations: Optional[int] = None,
-        fire_regions: Optional[int] = None,
         threads: Optional[int] = None,
         stop: Optional[Stop] = None,
+        fire_regions: Optional[int] = None,
     ) -> Result:
         """Relax in place to the Morse–Witten equilibrium, as ``mwfoam relax`` does.
 
@@ -178,10 +178,10 @@ def sweep(
     scheme: Optional[str] = None,
     tolerance: Optional[float] = None,
     max_iterations: Optional[int] = None,
-    fire_regions: Optional[int] = None,
     threads: Optional[int] = None,
     stop: Optional[Stop] = None,
     box: Optional[Tuple[float, float]] = None,
+    fire_regions: Optional[int] = None,
 ) -> _Table:
     """Sweep φ as ``mwfoam sweep`` does, into the directory ``out`` (sweep.json, sweep.csv,
     state_<phi>.json; resumed by the same call, also after an ``mwfoam sweep``). Returns the
@@ -204,10 +204,10 @@ def ensemble(
     scheme: Optional[str] = None,
     tolerance: Optional[float] = None,
     max_iterations: Optional[int] = None,
-    fire_regions: Optional[int] = None,
     shard: Optional[Tuple[int, int]] = None,
     threads: Optional[int] = None,
     stop: Optional[Stop] = None,
+    fire_regions: Optional[int] = None,
 ) -> _Table:
     """Run (or resume) an ensemble as ``mwfoam ensemble`` does, into ``out``; None takes the
     library's default (the paper's: 1000 × 100 bubbles, CV 0.21, seed 1, generated at 0.25,
@@ -225,9 +225,9 @@ def hexagonal(
     scheme: Optional[str] = None,
     tolerance: Optional[float] = None,
     max_iterations: Optional[int] = None,
-    fire_regions: Optional[int] = None,
     threads: Optional[int] = None,
     stop: Optional[Stop] = None,
+    fire_regions: Optional[int] = None,
 ) -> _Table:
     """The hexagonal foam of Figure 6a as ``mwfoam hexagonal`` runs it: a ``cols`` × ``rows``
     lattice stepped down from the wet limit by ``step`` in Δφ up to ``to``, against the

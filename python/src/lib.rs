@@ -409,7 +409,7 @@ impl PyFoam {
     /// signal handler) it stops at the next iteration, the foam keeps the iterate reached
     /// (relaxing it again continues), and the exception propagates with the interrupted
     /// `Result` as its attribute `result`. Bad arguments raise `ValueError`.
-    #[pyo3(signature = (phi=None, scheme=None, tolerance=None, max_iterations=None, fire_regions=None, threads=None, stop=None))]
+    #[pyo3(signature = (phi=None, scheme=None, tolerance=None, max_iterations=None, threads=None, stop=None, fire_regions=None))]
     #[allow(clippy::too_many_arguments)]
     fn relax(
         &mut self,
@@ -418,9 +418,9 @@ impl PyFoam {
         scheme: Option<&str>,
         tolerance: Option<f64>,
         max_iterations: Option<usize>,
-        fire_regions: Option<usize>,
         threads: Option<usize>,
         stop: Option<PyRef<'_, Stop>>,
+        fire_regions: Option<usize>,
     ) -> PyResult<RelaxResult> {
         let params = solver_params(scheme, tolerance, max_iterations, fire_regions)?;
         let stop = token(stop.as_deref());
@@ -804,7 +804,7 @@ fn with_table(py: Python<'_>, e: PyErr, table: &Bound<'_, PyDict>) -> PyResult<P
 /// returned (the step in progress is abandoned, a rerun redoes it); on Ctrl-C the
 /// `KeyboardInterrupt` propagates with that table as its attribute `table`.
 #[pyfunction]
-#[pyo3(signature = (start, out, phi_from=0.18, phi_to=0.12, step=0.001, scheme=None, tolerance=None, max_iterations=None, fire_regions=None, threads=None, stop=None, r#box=None))]
+#[pyo3(signature = (start, out, phi_from=0.18, phi_to=0.12, step=0.001, scheme=None, tolerance=None, max_iterations=None, threads=None, stop=None, r#box=None, fire_regions=None))]
 #[allow(clippy::too_many_arguments)]
 fn sweep<'py>(
     py: Python<'py>,
@@ -816,10 +816,10 @@ fn sweep<'py>(
     scheme: Option<&str>,
     tolerance: Option<f64>,
     max_iterations: Option<usize>,
-    fire_regions: Option<usize>,
     threads: Option<usize>,
     stop: Option<PyRef<'py, Stop>>,
     r#box: Option<(f64, f64)>,
+    fire_regions: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let params = solver_params(scheme, tolerance, max_iterations, fire_regions)?;
     let phis = study::phi_grid(phi_from, phi_to, step).map_err(study_error)?;
@@ -890,7 +890,7 @@ fn sweep<'py>(
 /// Members that failed raise `RuntimeError` (after the others ran; a rerun retries them),
 /// also with `table`.
 #[pyfunction]
-#[pyo3(signature = (out, members=None, n=None, polydispersity=None, seed=None, phi_from=None, phi_to=None, step=None, generate_at=None, compress_step=None, snapshot=None, scheme=None, tolerance=None, max_iterations=None, fire_regions=None, shard=None, threads=None, stop=None))]
+#[pyo3(signature = (out, members=None, n=None, polydispersity=None, seed=None, phi_from=None, phi_to=None, step=None, generate_at=None, compress_step=None, snapshot=None, scheme=None, tolerance=None, max_iterations=None, shard=None, threads=None, stop=None, fire_regions=None))]
 #[allow(clippy::too_many_arguments)]
 fn ensemble<'py>(
     py: Python<'py>,
@@ -908,10 +908,10 @@ fn ensemble<'py>(
     scheme: Option<&str>,
     tolerance: Option<f64>,
     max_iterations: Option<usize>,
-    fire_regions: Option<usize>,
     shard: Option<(usize, usize)>,
     threads: Option<usize>,
     stop: Option<PyRef<'py, Stop>>,
+    fire_regions: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = study::EnsembleRequest::default();
     let request = study::EnsembleRequest {
@@ -999,7 +999,7 @@ fn ensemble<'py>(
 /// On `stop` or Ctrl-C the study ends at its next iteration with nothing written, raising
 /// `RuntimeError` resp. `KeyboardInterrupt`.
 #[pyfunction]
-#[pyo3(signature = (out=None, cols=6, rows=6, step=0.001, to=0.03, scheme=None, tolerance=None, max_iterations=None, fire_regions=None, threads=None, stop=None))]
+#[pyo3(signature = (out=None, cols=6, rows=6, step=0.001, to=0.03, scheme=None, tolerance=None, max_iterations=None, threads=None, stop=None, fire_regions=None))]
 #[allow(clippy::too_many_arguments)]
 fn hexagonal<'py>(
     py: Python<'py>,
@@ -1011,9 +1011,9 @@ fn hexagonal<'py>(
     scheme: Option<&str>,
     tolerance: Option<f64>,
     max_iterations: Option<usize>,
-    fire_regions: Option<usize>,
     threads: Option<usize>,
     stop: Option<PyRef<'py, Stop>>,
+    fire_regions: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = study::HexagonalSpec {
         cols,
