@@ -395,7 +395,7 @@ impl PyFoam {
     /// Relax the foam in place to the Morse–Witten equilibrium, as `mwfoam relax` does.
     ///
     /// phi: if given, the box and centres are first rescaled affinely to this liquid
-    /// fraction (radii fixed); scheme: "fire" (the default), "newton" or "paper";
+    /// fraction (radii fixed); scheme: "fire" (the default), "newton", "lbfgs" or "paper";
     /// tolerance: the largest net force allowed, in γ (default 1e-4, the paper's; the other
     /// equilibrium conditions are checked too); max_iterations: the iteration cap (default
     /// 200 000); fire_regions: FIRE in regions of about that many bubbles, as `mwfoam relax

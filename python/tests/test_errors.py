@@ -35,7 +35,7 @@ def test_bad_bubbles_are_refused_with_the_library_s_reason(kwargs, message):
 
 def test_bad_relax_arguments():
     foam = two()
-    with pytest.raises(ValueError, match="unknown scheme 'magic' \\(choose paper, fire or newton\\)"):
+    with pytest.raises(ValueError, match="unknown scheme 'magic' \\(choose paper, fire, newton or lbfgs\\)"):
         foam.relax(scheme="magic")
     with pytest.raises(ValueError, match="tolerance -1"):
         foam.relax(tolerance=-1.0)

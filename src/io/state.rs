@@ -362,7 +362,7 @@ pub struct StateRecord {
     /// Derived, not read back into the foam; non-finite entries are written as `null`.
     #[serde(default, deserialize_with = "nullable_list")]
     pub bubble_energy: Vec<Real>,
-    /// The scheme of the solve: `fire`, `newton` or `paper` ([`Scheme::name`]).
+    /// The scheme of the solve: `fire`, `newton`, `lbfgs` or `paper` ([`Scheme::name`]).
     #[serde(default = "default_scheme")]
     pub scheme: String,
     /// The solver settings (missing keys take the defaults).

@@ -29,12 +29,14 @@
 //! rearrangement under way, a barely jammed foam with floppy bubbles), it is tried again only
 //! after FIRE has reduced the largest net force tenfold.
 
+mod descent;
+
 use super::forces::{
     ForceSolveFailure, ForceSolveSettings, ForceSolveWork, ForceSolver, THREADS_MIN_BUBBLES,
 };
 use super::newton::NewtonStep;
 use super::regions::{FireRegions, Regions};
-use super::{stop_asked, Control, Progress, SchemeOutcome, SolverParams, StopReason};
+use super::{stop_asked, Control, Progress, Scheme, SchemeOutcome, SolverParams, StopReason};
 use crate::contacts::{ContactStore, Side};
 use crate::foam::Foam;
 use crate::grid::{CandidatePair, NeighbourList};
@@ -87,6 +89,21 @@ struct ForceState {
 }
 
 impl ForceState {
+    /// No forces solved yet for `foam`'s bubbles; neighbour lists with `skin` (R0).
+    fn new(foam: &Foam, skin: Real) -> Self {
+        ForceState {
+            bx: *foam.periodic_box(),
+            radii: foam.radii().to_vec(),
+            list: NeighbourList::new(skin),
+            solver: ForceSolver::new(),
+            settings: ForceSolveSettings::default(),
+            block_budget: 0.0,
+            change: Vec::new(),
+            matched: Vec::new(),
+            work: ForceSolveWork::default(),
+        }
+    }
+
     /// Candidates at `pos`, forces warm-started from `previous` (sorted by key), solved.
     fn evaluate(
         &mut self,
@@ -524,25 +541,29 @@ impl NewtonDriver {
     }
 }
 
+/// The mean force of the contacts (F > 0) of `cs`, 0 if there are none.
+fn mean_contact_force(cs: &ContactStore) -> Real {
+    let (sum, count) = cs
+        .force
+        .iter()
+        .filter(|f| **f > 0.0)
+        .fold((0.0, 0usize), |(s, k), f| (s + f, k + 1));
+    if count > 0 {
+        sum / count as Real
+    } else {
+        0.0
+    }
+}
+
+/// The `fire`, `newton` and `lbfgs` schemes (module docs; `lbfgs`: [`descent`] first).
 pub(crate) fn relax(
     foam: &mut Foam,
     params: &SolverParams,
-    newton: bool,
     observe: &mut dyn FnMut(&Progress) -> Control,
 ) -> (SchemeOutcome, ForceSolveWork) {
     let n = foam.len();
     let fp = params.fire;
-    let mut state = ForceState {
-        bx: *foam.periodic_box(),
-        radii: foam.radii().to_vec(),
-        list: NeighbourList::new(params.skin),
-        solver: ForceSolver::new(),
-        settings: ForceSolveSettings::default(),
-        block_budget: 0.0,
-        change: Vec::new(),
-        matched: Vec::new(),
-        work: ForceSolveWork::default(),
-    };
+    let mut state = ForceState::new(foam, params.skin);
     // The force solve is exact to this KKT residual (length units) wherever the state is
     // judged; while FIRE is far from equilibrium a looser, force-proportional one suffices.
     let tight = 1e-3 * params.tolerances.deformation;
@@ -587,6 +608,24 @@ pub(crate) fn relax(
         },
     };
     outcome.contact_changes += active_changes(&start, &cand);
+    if params.scheme == Scheme::Lbfgs {
+        let descent = descent::descend(
+            &mut state,
+            &mut pos,
+            &mut cand,
+            &mut outcome,
+            params.max_iterations,
+            tight,
+            fp.reuse_blocks,
+            |cs| params.tolerances.net_force_limit(mean_contact_force(cs)),
+            observe,
+        );
+        if let descent::Descent::Interrupted = descent {
+            outcome.stop = StopReason::Interrupted;
+            write_back(foam, &pos, &cand);
+            return (outcome, state.work);
+        }
+    }
     let mut velocity = vec![Vec2::ZERO; n];
     let mut net = Vec::with_capacity(n);
     let regions = Regions::new(&state.bx, &pos, fp.region_bubbles);
@@ -596,7 +635,7 @@ pub(crate) fn relax(
     let mut scaled_trend: Vec<Real> = Vec::new();
     let mut failures_in_a_row = 0usize;
     let mut last_failure: Option<Box<(ContactStore, ForceSolveFailure)>> = None;
-    let mut newton = newton.then(|| NewtonDriver {
+    let mut newton = (params.scheme == Scheme::Newton).then(|| NewtonDriver {
         step: NewtonStep::default(),
         mu: NEWTON_MU_START,
         failed_at: Real::INFINITY,
@@ -616,13 +655,7 @@ pub(crate) fn relax(
             outcome.stop = StopReason::Interrupted;
             break;
         }
-        let (sum, count) = cand
-            .force
-            .iter()
-            .filter(|f| **f > 0.0)
-            .fold((0.0, 0usize), |(s, k), f| (s + f, k + 1));
-        let mean_force = if count > 0 { sum / count as Real } else { 0.0 };
-        if fmax <= params.tolerances.net_force_limit(mean_force) {
+        if fmax <= params.tolerances.net_force_limit(mean_contact_force(&cand)) {
             if state.settings.tolerance > tight {
                 // Judge the state only with exact forces: re-solve tightly with every block
                 // rebuilt, check again.
@@ -857,10 +890,17 @@ mod tests {
             max_iterations: 25,
             ..Default::default()
         };
-        // The same with 16 FIRE regions of about 1000 bubbles (`solver::regions`).
+        // The same with 16 FIRE regions of about 1000 bubbles (`solver::regions`), and
+        // with the `lbfgs` scheme's descent first.
         let mut regions = one_region;
         regions.fire.region_bubbles = 1000;
-        for params in [one_region, regions] {
+        // (It converges in 24 iterations: 12 stop it halfway.)
+        let lbfgs = SolverParams {
+            scheme: Scheme::Lbfgs,
+            max_iterations: 12,
+            ..one_region
+        };
+        for params in [one_region, regions, lbfgs] {
             same_bits_on_any_thread_count(&start, &params);
         }
     }
@@ -876,7 +916,7 @@ mod tests {
             (foam, report.iterations, report.contact_changes)
         };
         let (one, iterations, changes) = run(1);
-        assert_eq!(iterations, 25);
+        assert_eq!(iterations, params.max_iterations);
         assert!(
             changes > 0,
             "no contact changed: the count on the team is not exercised"
@@ -905,6 +945,61 @@ mod tests {
                 "{threads} threads: different bits"
             );
         }
+    }
+
+    /// A packed 1000-bubble foam relaxed by the `lbfgs` scheme reaches an equilibrium that
+    /// passes every condition (A)–(D), with the energy and the contacts of FIRE's; started
+    /// there it stops at once, and after a compression step that creates and removes
+    /// contacts it converges again.
+    #[test]
+    fn an_lbfgs_relaxation_reaches_a_checked_equilibrium_with_fire_s_energy() {
+        let start = crate::generate::soft_disk_packing_in(1000, 0.2, 0.14, 1.0, 1)
+            .expect("packing")
+            .foam;
+        let mut fire = start.clone();
+        let by_fire = crate::solver::relax(&mut fire, &SolverParams::default());
+        let params = SolverParams {
+            scheme: Scheme::Lbfgs,
+            ..Default::default()
+        };
+        let mut foam = start.clone();
+        let report = crate::solver::relax(&mut foam, &params);
+        assert!(by_fire.converged && report.converged, "{}", report.stop);
+        let tol = crate::equilibrium::Tolerances::default();
+        let c = crate::equilibrium::check(&foam);
+        assert!(c.passes(&tol), "{:?}", c.failure(&tol));
+        let (e_fire, e) = (
+            crate::analysis::energy_per_bubble(&fire),
+            crate::analysis::energy_per_bubble(&foam),
+        );
+        let (z_fire, z) = (fire.contacts().len(), foam.contacts().len());
+        eprintln!(
+            "lbfgs: {} iterations, ε {e:e}, {z} contacts; fire: {} iterations, ε {e_fire:e}, {z_fire} contacts",
+            report.iterations, by_fire.iterations
+        );
+        assert!(
+            (e - e_fire).abs() < 1e-3 * e_fire,
+            "energy per bubble {e} against FIRE's {e_fire}"
+        );
+        assert!(
+            z.abs_diff(z_fire) * 100 <= z_fire,
+            "{z} contacts against {z_fire}"
+        );
+        // From its own equilibrium: no iteration.
+        let again = crate::solver::relax(&mut foam, &params);
+        assert!(again.converged);
+        assert_eq!(again.iterations, 0);
+        // A compression step.
+        foam.set_liquid_fraction(0.135).expect("φ");
+        let step = crate::solver::relax(&mut foam, &params);
+        assert!(step.converged, "{}", step.stop);
+        assert!(crate::equilibrium::check(&foam).passes(&tol));
+        assert!(
+            step.contacts_added > 0 && step.contacts_removed > 0,
+            "added {}, removed {}",
+            step.contacts_added,
+            step.contacts_removed
+        );
     }
 
     /// A packed 1000-bubble foam relaxed in four FIRE regions reaches an equilibrium that

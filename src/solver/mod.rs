@@ -44,11 +44,16 @@ pub enum Scheme {
     /// (`solver::newton`) wherever they reduce the net force; FIRE only where they do not. Fewer
     /// iterations, and faster at tolerances of 1e-7 γ and below.
     Newton,
+    /// As [`Scheme::Fire`], after an L-BFGS descent of the energy of the solved forces
+    /// (`solver/fire/descent.rs`), whose gradient is minus the net force up to the turning
+    /// of the contact directions: fewer iterations on jammed foams (BENCHMARKS.md, "The
+    /// lbfgs scheme"), and possibly another equilibrium of the same packing.
+    Lbfgs,
 }
 
 impl Scheme {
     /// Every scheme, in the order `--help` lists them.
-    pub const ALL: [Scheme; 3] = [Scheme::Paper, Scheme::Fire, Scheme::Newton];
+    pub const ALL: [Scheme; 4] = [Scheme::Paper, Scheme::Fire, Scheme::Newton, Scheme::Lbfgs];
 
     /// The name `--scheme` takes and state files record.
     pub fn name(self) -> &'static str {
@@ -56,6 +61,7 @@ impl Scheme {
             Scheme::Paper => "paper",
             Scheme::Fire => "fire",
             Scheme::Newton => "newton",
+            Scheme::Lbfgs => "lbfgs",
         }
     }
 }
@@ -72,7 +78,7 @@ impl FromStr for Scheme {
         Scheme::ALL
             .into_iter()
             .find(|k| k.name() == s)
-            .ok_or_else(|| format!("unknown scheme '{s}' (choose paper, fire or newton)"))
+            .ok_or_else(|| format!("unknown scheme '{s}' (choose paper, fire, newton or lbfgs)"))
     }
 }
 
@@ -350,9 +356,9 @@ pub fn relax_observed(
     sanitise_starting_forces(foam);
     let start = contact_keys(foam);
     let (mut outcome, force_work) = match params.scheme {
-        Scheme::Fire | Scheme::Newton => in_cell_order(foam, |work| {
-            fire::relax(work, params, params.scheme == Scheme::Newton, observe)
-        }),
+        Scheme::Fire | Scheme::Newton | Scheme::Lbfgs => {
+            in_cell_order(foam, |work| fire::relax(work, params, observe))
+        }
         Scheme::Paper => (
             paper::relax(foam, params, observe),
             ForceSolveWork::default(),

@@ -10,8 +10,9 @@
 //!   the analytic Morse–Witten force (docs/physics.md, Reference 2), at tolerances 1e-2 to
 //!   1e-8 γ, for each scheme.
 //! - `packed`: disordered foams (CV 0.2, seed 1) packed at φ = 0.14 by `generate --packed`
-//!   and relaxed there (N = 100, 1000; 10⁴ in the full suite; 10⁵, fire at 1e-4 γ only,
-//!   with `large`); the fire scheme at every tolerance for N = 1000, each scheme at 1e-4 γ.
+//!   and relaxed there (N = 100, 1000; 10⁴ in the full suite; 10⁵, fire and lbfgs at
+//!   1e-4 γ only, with `large`); the fire scheme at every tolerance for N = 1000, each
+//!   scheme at 1e-4 γ.
 //! - `sweep`: a 100-bubble foam from 0.18 to 0.12 by 0.001 (61 relaxations), the paper's
 //!   protocol.
 //!
@@ -36,7 +37,7 @@ use std::time::Instant;
 pub struct BenchSpec {
     /// The full suite: adds the 10⁴-bubble packed cases and the paper's scheme at N = 1000.
     pub full: bool,
-    /// Adds the 10⁵-bubble packed case (fire at 1e-4 γ).
+    /// Adds the 10⁵-bubble packed cases (fire and lbfgs at 1e-4 γ).
     pub large: bool,
     /// Only the cases whose name contains this text (all without it).
     pub only: Option<String>,
@@ -235,7 +236,7 @@ fn packed_cases(
         sizes.push(100_000);
     }
     for n in sizes {
-        let mut cases: Vec<(Scheme, f64)> = vec![(Scheme::Fire, 1e-4)];
+        let mut cases: Vec<(Scheme, f64)> = vec![(Scheme::Fire, 1e-4), (Scheme::Lbfgs, 1e-4)];
         if n < 100_000 {
             // Newton's sparse LU takes the memory: the full suite, whose largest Newton case
             // is this one at 10⁴, peaks at 612 MB resident, the fire relaxation of 10⁴ alone

@@ -313,9 +313,12 @@ fn scheme(s: &str) -> Result<Scheme, String> {
 pub struct SolveArgs {
     /// Relaxation scheme: `fire` (default: exact contact forces at fixed centres, centres moved
     /// by FIRE), `newton` (the same with Newton steps on the contact network wherever they
-    /// work: fewer iterations, faster at tolerances ≤ 1e-7, slower at the default 1e-4) or
-    /// `paper` (the paper's fixed-step iteration of section 4, as published; it does not
-    /// settle jammed disordered foams).
+    /// work: fewer iterations, faster at tolerances ≤ 1e-7, slower at the default 1e-4),
+    /// `lbfgs` (the same after an L-BFGS descent of the energy of the solved forces: about
+    /// half FIRE's iterations from a packing such as `generate --packed` gives, possibly
+    /// another equilibrium of about the same energy; no gain for a foam already near
+    /// equilibrium) or `paper` (the paper's fixed-step iteration of section 4, as published;
+    /// it does not settle jammed disordered foams).
     #[arg(long, default_value = "fire", value_parser = scheme)]
     pub scheme: Scheme,
     /// Convergence criterion: largest net force on any bubble, in γ (the paper's 1e-4).
@@ -325,7 +328,7 @@ pub struct SolveArgs {
     /// Iteration cap per relaxation (FIRE steps or paper iterations).
     #[arg(long, default_value_t = 200_000, value_name = "K")]
     pub max_iterations: usize,
-    /// FIRE in regions of about M bubbles (schemes `fire` and `newton`): the box is cut into
+    /// FIRE in regions of about M bubbles (schemes `fire`, `newton` and `lbfgs`): the box is cut into
     /// the cells of a coarse grid, each with its own power test, time step, mixing and
     /// restarts, so a rearrangement in one part of a large foam does not stop the motion
     /// everywhere. 0 (the default) is FIRE over the whole foam; a foam of fewer than 2M
