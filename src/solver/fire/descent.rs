@@ -80,37 +80,46 @@ pub(super) fn gradient(cs: &ContactStore, radii: &[Real], net: &[Vec2], grad: &m
     let turning_of = |run: usize| -> Vec<Vec2> {
         let bubbles = run * BUBBLES_PER_RUN..((run + 1) * BUBBLES_PER_RUN).min(n);
         let mut out = Vec::new();
-        let mut angles: Vec<Real> = Vec::new();
+        // The contacts (F > 0) among the bubble's slots: angle, direction, force.
+        let mut active: Vec<(Real, Vec2, Real)> = Vec::new();
+        let mut dtheta: Vec<Real> = Vec::new();
         for b in bubbles {
             let slots = cs.slots_of(b);
             let scale = radii[b] / (2.0 * PI);
-            angles.clear();
-            angles.extend(slots.clone().map(|s| direction_angle(cs.slot_direction(s))));
-            for (k, s) in slots.clone().enumerate() {
-                let c = cs.slot_contact(s);
-                let fs = cs.force[c];
-                if fs <= 0.0 {
-                    out.push(Vec2::ZERO);
-                    continue;
-                }
-                let us = cs.slot_direction(s);
-                let mut dtheta = 0.0;
-                for (l, t) in slots.clone().enumerate() {
-                    let ft = cs.force[cs.slot_contact(t)];
-                    if t == s || ft <= 0.0 {
-                        continue;
-                    }
+            active.clear();
+            active.extend(slots.clone().filter_map(|s| {
+                let f = cs.force[cs.slot_contact(s)];
+                let u = cs.slot_direction(s);
+                (f > 0.0).then(|| (direction_angle(u), u, f))
+            }));
+            // D_k = ∂(½ FᵀAF)/∂θ_k = −(R_b/2π) Σ_l g′(θ_k − θ_l) F_k F_l; g′ is odd, so each
+            // pair is computed once and enters its two slots with opposite signs.
+            dtheta.clear();
+            dtheta.resize(active.len(), 0.0);
+            for k in 0..active.len() {
+                let (theta, us, fs) = active[k];
+                for l in k + 1..active.len() {
+                    let (theta_t, ut, ft) = active[l];
                     // g′(Δ) = sign(sin Δ) (π − |Δ|) cos Δ − ½ sin Δ, |Δ| folded into [0, π].
-                    let mut delta = (angles[k] - angles[l]).abs();
+                    let mut delta = (theta - theta_t).abs();
                     if delta > PI {
                         delta = 2.0 * PI - delta;
                     }
-                    let ut = cs.slot_direction(t);
                     let (cos, sin) = (us.dot(ut), ut.perp_dot(us));
-                    let g_prime = sin.signum() * (PI - delta) * cos - 0.5 * sin;
-                    dtheta -= scale * g_prime * fs * ft;
+                    let term = scale * (sin.signum() * (PI - delta) * cos - 0.5 * sin) * fs * ft;
+                    dtheta[k] -= term;
+                    dtheta[l] += term;
                 }
-                out.push(dtheta * us.perp() / cs.distance[c]);
+            }
+            let mut k = 0;
+            for s in slots {
+                let c = cs.slot_contact(s);
+                if cs.force[c] <= 0.0 {
+                    out.push(Vec2::ZERO);
+                    continue;
+                }
+                out.push(dtheta[k] * active[k].1.perp() / cs.distance[c]);
+                k += 1;
             }
         }
         out
@@ -142,12 +151,33 @@ pub(super) fn gradient(cs: &ContactStore, radii: &[Real], net: &[Vec2], grad: &m
     }
 }
 
+/// Σ a_k · b_k, in four interleaved partial sums (independent additions, which a single
+/// running sum would chain one after the other), added in a fixed order.
 fn dot(a: &[Vec2], b: &[Vec2]) -> Real {
-    a.iter().zip(b).map(|(x, y)| x.dot(*y)).sum()
+    let mut lanes = [0.0; 4];
+    let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (a4.remainder(), b4.remainder());
+    for (x, y) in a4.zip(b4) {
+        for k in 0..4 {
+            lanes[k] += x[k].x * y[k].x + x[k].y * y[k].y;
+        }
+    }
+    let tail: Real = ra.iter().zip(rb).map(|(x, y)| x.dot(*y)).sum();
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + tail
 }
 
+/// The largest |v_k| (the square root of the largest |v_k|², the same number).
 fn largest(v: &[Vec2]) -> Real {
-    v.iter().map(|f| f.length()).fold(0.0, Real::max)
+    let mut lanes = [0.0 as Real; 4];
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    for x in chunks {
+        for k in 0..4 {
+            lanes[k] = lanes[k].max(x[k].length_squared());
+        }
+    }
+    let tail = rest.iter().map(|x| x.length_squared()).fold(0.0, Real::max);
+    lanes.into_iter().fold(tail, Real::max).sqrt()
 }
 
 /// How [`descend`] ended.
@@ -195,8 +225,9 @@ pub(super) fn descend(
         let amax = net
             .iter()
             .zip(&grad)
-            .map(|(f, g)| (*f + *g).length())
-            .fold(0.0, Real::max);
+            .map(|(f, g)| (*f + *g).length_squared())
+            .fold(0.0, Real::max)
+            .sqrt();
         let first = history.is_empty() && outcome.iterations == start;
         let close = if first {
             gmax <= amax
