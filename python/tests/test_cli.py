@@ -7,7 +7,7 @@ import pytest
 import mwfoam
 
 
-@pytest.mark.parametrize("scheme", ["fire", "newton"])
+@pytest.mark.parametrize("scheme", ["fire", "newton", "lbfgs"])
 def test_a_relaxation_writes_the_state_the_cli_writes(tmp_path, cli, scheme):
     cli("generate", "--n", 80, "--polydispersity", 0.2, "--phi", 0.2, "--seed", 3,
         "-o", "start.json", cwd=tmp_path)
