@@ -872,20 +872,27 @@ mod tests {
         }
     }
 
-    /// A whole FIRE relaxation above the team's size (every loop of a step on the team) gives
-    /// the same bits on 1, 2 and 3 threads: positions, forces, deformations, iterations and
-    /// the contact changes counted on the team.
-    #[test]
-    fn a_relaxation_on_the_team_has_the_same_bits_on_any_thread_count() {
-        let mut start = crate::generate::hexagonal(130, 130, 0.08).expect("lattice");
-        assert!(start.len() >= THREADS_MIN_BUBBLES);
-        let pos: Vec<Vec2> = start
+    /// A 130 × 130 hexagonal foam at Δφ = 0.08 (above [`THREADS_MIN_BUBBLES`], so every loop
+    /// of a step goes to the team), each centre moved by up to 2e-3 R0.
+    pub(super) fn perturbed_team_lattice() -> crate::foam::Foam {
+        let mut foam = crate::generate::hexagonal(130, 130, 0.08).expect("lattice");
+        assert!(foam.len() >= THREADS_MIN_BUBBLES);
+        let pos: Vec<Vec2> = foam
             .positions()
             .iter()
             .enumerate()
             .map(|(b, p)| *p + 2e-3 * Vec2::new((b as Real * 1.7).sin(), (b as Real * 0.9).cos()))
             .collect();
-        start.set_positions(&pos);
+        foam.set_positions(&pos);
+        foam
+    }
+
+    /// A whole FIRE relaxation above the team's size (every loop of a step on the team) gives
+    /// the same bits on 1, 2 and 3 threads: positions, forces, deformations, iterations and
+    /// the contact changes counted on the team.
+    #[test]
+    fn a_relaxation_on_the_team_has_the_same_bits_on_any_thread_count() {
+        let start = perturbed_team_lattice();
         let one_region = crate::solver::SolverParams {
             max_iterations: 25,
             ..Default::default()

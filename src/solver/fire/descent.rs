@@ -388,15 +388,8 @@ mod tests {
     /// bits of the one computed on one thread.
     #[test]
     fn the_gradient_on_the_team_has_the_bits_of_one_thread() {
-        let mut foam = crate::generate::hexagonal(130, 130, 0.08).expect("lattice");
-        assert!(foam.len() >= THREADS_MIN_BUBBLES);
-        let pos: Vec<Vec2> = foam
-            .positions()
-            .iter()
-            .enumerate()
-            .map(|(b, p)| *p + 2e-3 * Vec2::new((b as Real * 1.7).sin(), (b as Real * 0.9).cos()))
-            .collect();
-        foam.set_positions(&pos);
+        let foam = super::super::tests::perturbed_team_lattice();
+        let pos = foam.positions().to_vec();
         let mut state = ForceState::new(&foam, SolverParams::default().skin);
         let cand = state
             .evaluate(&pos, &initial_forces(&foam))
