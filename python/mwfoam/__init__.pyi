@@ -133,7 +133,7 @@ class Foam:
         """Relax in place to the Morse–Witten equilibrium, as ``mwfoam relax`` does.
 
         ``phi``: first rescale box and centres affinely to this liquid fraction. ``scheme``:
-        "fire" (default), "newton" or "paper". ``tolerance``: largest net force allowed (γ,
+        "fire" (default), "newton", "lbfgs" or "paper". ``tolerance``: largest net force allowed (γ,
         default 1e-4). ``max_iterations``: default 200 000. ``fire_regions``: FIRE in regions
         of about that many bubbles, as ``--fire-regions`` (default 0: one region; the other
         functions take it too). ``threads``: default all cores.
