@@ -212,7 +212,11 @@ pub(super) fn descend(
     gradient(cand, &state.radii, &net, &mut grad);
     let mut u = energy(cand, &state.radii);
     // (s, y, 1/sᵀy) of the last MEMORY accepted steps, oldest first.
-    let mut history: Vec<(Vec<Vec2>, Vec<Vec2>, Real)> = Vec::with_capacity(MEMORY + 1);
+    let mut history: Vec<(Vec<Vec2>, Vec<Vec2>, Real)> = Vec::with_capacity(MEMORY);
+    // Buffers kept from step to step: the next s and y (the oldest pair's once the history
+    // is full), the direction and the trial centres.
+    let (mut s, mut y) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let (mut d, mut trial) = (Vec::with_capacity(n), Vec::with_capacity(n));
     let mut trial_net = Vec::with_capacity(n);
     let mut trial_grad = Vec::with_capacity(n);
     let start = outcome.iterations;
@@ -228,8 +232,7 @@ pub(super) fn descend(
             .map(|(f, g)| (*f + *g).length_squared())
             .fold(0.0, Real::max)
             .sqrt();
-        let first = history.is_empty() && outcome.iterations == start;
-        let close = if first {
+        let close = if outcome.iterations == start {
             gmax <= amax
         } else {
             gmax <= DEEP * amax
@@ -245,11 +248,12 @@ pub(super) fn descend(
         } else {
             0.0
         };
-        let mut d = lbfgs_direction(&history, &grad);
+        lbfgs_direction(&history, &grad, &mut d);
         let mut slope = dot(&d, &grad);
         if slope >= 0.0 || slope.is_nan() {
             history.clear();
-            d = grad.iter().map(|g| -*g).collect();
+            d.clear();
+            d.extend(grad.iter().map(|g| -*g));
             slope = dot(&d, &grad);
         }
         let mut step = (MAX_MOVE / largest(&d)).min(1.0);
@@ -258,7 +262,8 @@ pub(super) fn descend(
             if outcome.iterations >= max_iterations {
                 break;
             }
-            let trial: Vec<Vec2> = pos.iter().zip(&d).map(|(p, v)| *p + step * *v).collect();
+            trial.clear();
+            trial.extend(pos.iter().zip(&d).map(|(p, v)| *p + step * *v));
             outcome.iterations += 1;
             // A failed solve (the step asks for more than eq. 10 can give) is a step too long.
             if let Ok(next) = state.evaluate(&trial, cand) {
@@ -266,30 +271,39 @@ pub(super) fn descend(
                 if u1 <= u + ARMIJO * step * slope {
                     net_forces(&next, n, &mut trial_net);
                     gradient(&next, &state.radii, &trial_net, &mut trial_grad);
-                    accepted = Some((trial, next, u1));
+                    accepted = Some((next, u1));
                     break;
                 }
             }
             step *= 0.5;
         }
-        let Some((trial, next, u1)) = accepted else {
+        let Some((next, u1)) = accepted else {
             return Descent::Done;
         };
-        let s: Vec<Vec2> = trial.iter().zip(pos.iter()).map(|(a, b)| *a - *b).collect();
-        let y: Vec<Vec2> = trial_grad.iter().zip(&grad).map(|(a, b)| *a - *b).collect();
+        s.clear();
+        s.extend(trial.iter().zip(pos.iter()).map(|(a, b)| *a - *b));
+        y.clear();
+        y.extend(trial_grad.iter().zip(&grad).map(|(a, b)| *a - *b));
         let sy = dot(&s, &y);
         if sy > 0.0 {
-            if history.len() == MEMORY {
-                history.remove(0);
-            }
-            history.push((s, y, 1.0 / sy));
+            let spare = if history.len() == MEMORY {
+                let (old_s, old_y, _) = history.remove(0);
+                (old_s, old_y)
+            } else {
+                (Vec::with_capacity(n), Vec::with_capacity(n))
+            };
+            history.push((
+                std::mem::replace(&mut s, spare.0),
+                std::mem::replace(&mut y, spare.1),
+                1.0 / sy,
+            ));
         }
         outcome.contact_changes += if parallel {
             active_changes_sorted(cand, &next)
         } else {
             active_changes(cand, &next)
         };
-        *pos = trial;
+        std::mem::swap(pos, &mut trial);
         *cand = next;
         u = u1;
         std::mem::swap(&mut net, &mut trial_net);
@@ -298,34 +312,33 @@ pub(super) fn descend(
     Descent::Done
 }
 
-/// −H g by the two-loop recursion over `history`, H₀ = (sᵀy / yᵀy) I of the newest pair
-/// (−g without history).
-fn lbfgs_direction(history: &[(Vec<Vec2>, Vec<Vec2>, Real)], grad: &[Vec2]) -> Vec<Vec2> {
-    let mut q = grad.to_vec();
-    let mut alphas = Vec::with_capacity(history.len());
-    for (s, y, rho) in history.iter().rev() {
-        let a = rho * dot(s, &q);
-        for (qi, yi) in q.iter_mut().zip(y) {
-            *qi -= a * *yi;
+/// `d` = −H g by the two-loop recursion over `history`, H₀ = (sᵀy / yᵀy) I of the newest
+/// pair (−g without history).
+fn lbfgs_direction(history: &[(Vec<Vec2>, Vec<Vec2>, Real)], grad: &[Vec2], d: &mut Vec<Vec2>) {
+    d.clear();
+    d.extend_from_slice(grad);
+    let mut alphas = [0.0; MEMORY];
+    for ((s, y, rho), a) in history.iter().rev().zip(alphas.iter_mut()) {
+        *a = rho * dot(s, d);
+        for (qi, yi) in d.iter_mut().zip(y) {
+            *qi -= *a * *yi;
         }
-        alphas.push(a);
     }
     if let Some((s, y, _)) = history.last() {
         let gamma = dot(s, y) / dot(y, y);
-        for qi in q.iter_mut() {
+        for qi in d.iter_mut() {
             *qi *= gamma;
         }
     }
-    for ((s, y, rho), a) in history.iter().zip(alphas.iter().rev()) {
-        let b = rho * dot(y, &q);
-        for (qi, si) in q.iter_mut().zip(s) {
+    for ((s, y, rho), a) in history.iter().zip(alphas[..history.len()].iter().rev()) {
+        let b = rho * dot(y, d);
+        for (qi, si) in d.iter_mut().zip(s) {
             *qi += (a - b) * *si;
         }
     }
-    for qi in q.iter_mut() {
+    for qi in d.iter_mut() {
         *qi = -*qi;
     }
-    q
 }
 
 #[cfg(test)]
