@@ -820,6 +820,15 @@ pub fn jammed_packing(
 /// 1e-6 → 39 088 and 6329. Below 1e-5 the soft disks cost more and the foam gains nothing.
 pub const PACKING_FORCE_TOLERANCE: Real = 1e-5;
 
+/// From this many disks on, [`soft_disk_packing_in`] minimises the disks renumbered in cell
+/// order ([`crate::grid::cell_order`], cells of one largest diameter) and puts the centres
+/// back in the drawn numbering. Drawn at random, neighbours sit anywhere in memory, and the
+/// pair loop of every step misses the cache: in the first 90 s of a 10⁶-disk packing, 138
+/// steps in the drawn order against 659 in cell order; at 10⁵ disks 5.8 against 3.6 ms per
+/// step (BENCHMARKS.md, "Jammed starts"). Packings of fewer disks keep the drawn order and
+/// its rounding, so that a 10⁵-disk packing is the one BENCHMARKS.md relaxes.
+pub const PACKING_RENUMBER_MIN_DISKS: usize = 1 << 17;
+
 /// A soft-disk packing at a given liquid fraction and what it is.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SoftPacking {
@@ -871,6 +880,17 @@ pub fn soft_disk_packing_observed(
     seed: u64,
     observe: &mut dyn FnMut(&Progress) -> Control,
 ) -> Result<SoftPacking, GenerateError> {
+    let start = (n, cv, phi, aspect, seed);
+    packing_renumbered_from(start, PACKING_RENUMBER_MIN_DISKS, observe)
+}
+
+/// [`soft_disk_packing_observed`] for the start (n, cv, phi, aspect, seed), minimised in
+/// cell order from `renumber_from` disks on.
+fn packing_renumbered_from(
+    (n, cv, phi, aspect, seed): (usize, Real, Real, Real, u64),
+    renumber_from: usize,
+    observe: &mut dyn FnMut(&Progress) -> Control,
+) -> Result<SoftPacking, GenerateError> {
     let (mut rng, radii, disk_area) = seeded_radii(n, cv, phi, aspect, seed)?;
     let (lx, ly) = box_sides(disk_area / (1.0 - phi), aspect);
     let bx = PeriodicBox::new(lx, ly).map_err(FoamError::from)?;
@@ -883,7 +903,25 @@ pub fn soft_disk_packing_observed(
     };
     protocol.check()?;
     let mut list = NeighbourList::new(SOFT_DISK_SKIN);
-    let minimum = minimise_with(&bx, &mut pos, &radii, &protocol, &mut list, observe)?;
+    // A copy numbered in cell order is minimised, and its centres put back in the drawn
+    // numbering.
+    let order = (n >= renumber_from).then(|| {
+        let side = 2.0 * radii.iter().copied().fold(0.0, Real::max);
+        crate::grid::cell_order(&bx, &pos, side)
+    });
+    let minimum = match &order {
+        None => minimise_with(&bx, &mut pos, &radii, &protocol, &mut list, observe)?,
+        Some(order) => {
+            let mut work: Vec<Vec2> = order.iter().map(|&k| pos[k as usize]).collect();
+            let work_radii: Vec<Real> = order.iter().map(|&k| radii[k as usize]).collect();
+            let minimum =
+                minimise_with(&bx, &mut work, &work_radii, &protocol, &mut list, observe)?;
+            for (&k, p) in order.iter().zip(&work) {
+                pos[k as usize] = *p;
+            }
+            minimum
+        }
+    };
     let pos: Vec<Vec2> = pos.iter().map(|p| bx.wrap(*p)).collect();
     let (contacts, rattlers, _, max_overlap) = contact_census(&bx, &pos, &radii);
     let foam = Foam::new(bx, Bubbles::new(pos, radii).map_err(FoamError::from)?)?;
@@ -919,6 +957,43 @@ mod tests {
         let p = f.positions();
         let d = f.periodic_box().min_image(p[0], p[1]).length();
         assert!((d - 2.0).abs() < 1e-12);
+    }
+
+    /// Minimised in cell order, a packing keeps the drawn numbering (the same radii in the
+    /// same order, the same box) and is a soft-disk minimum as the drawn order's is: its
+    /// largest net force, summed here over all pairs, is below the tolerance.
+    #[test]
+    fn a_packing_minimised_in_cell_order_keeps_the_drawn_numbering() {
+        let start = (2000, 0.2, 0.14, 1.0, 5);
+        let quiet = &mut |_: &Progress| Control::Continue;
+        let drawn = packing_renumbered_from(start, usize::MAX, quiet).unwrap();
+        let sorted = packing_renumbered_from(start, 0, quiet).unwrap();
+        assert_eq!(sorted.foam.radii(), drawn.foam.radii());
+        assert_eq!(sorted.foam.periodic_box(), drawn.foam.periodic_box());
+        assert_ne!(sorted.foam.positions(), drawn.foam.positions());
+        let f = &sorted.foam;
+        let mut pairs = Vec::new();
+        crate::grid::brute_force_pairs(f.periodic_box(), f.positions(), f.radii(), 0.0, &mut pairs);
+        let mut force = vec![Vec2::ZERO; f.len()];
+        let (energy, overlapping) = soft_disk_forces(
+            f.periodic_box(),
+            f.positions(),
+            f.radii(),
+            &pairs,
+            &mut force,
+        );
+        let largest = force.iter().map(|v| v.length()).fold(0.0, Real::max);
+        assert!(
+            largest < PACKING_FORCE_TOLERANCE,
+            "largest net force {largest:e}"
+        );
+        assert_eq!(overlapping, sorted.contacts);
+        let e = energy / f.len() as Real;
+        assert!(
+            (e - sorted.minimum.energy_per_particle).abs() <= 1e-9 * e,
+            "energy per disk {e:e} against {:e}",
+            sorted.minimum.energy_per_particle
+        );
     }
 
     #[test]
