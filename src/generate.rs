@@ -103,6 +103,10 @@ pub enum GenerateError {
         /// The last step of the packing fraction.
         step: Real,
     },
+    /// The centres to resume from ([`soft_disk_packing_resumed`]) are not those of the
+    /// disks and box the settings draw.
+    #[error("the packing to resume from {0}")]
+    NotThisPacking(String),
     /// The observer stopped the minimisation.
     #[error(
         "the soft-disk minimisation was stopped by its observer after {fire_steps} FIRE steps"
@@ -477,6 +481,9 @@ pub enum SoftDiskStop {
     EnergyVanishes,
     /// The largest net force fell below the force tolerance (a minimum).
     ForceBalanced,
+    /// The observer asked to stop ([`soft_disk_packing_resumed`]): the centres are those
+    /// reached, not yet a minimum.
+    Interrupted,
 }
 
 /// The pair energy of soft harmonic disks, V_ij = ½ (1 − d/σ)² for d < σ = R_i + R_j and 0
@@ -880,23 +887,70 @@ pub fn soft_disk_packing_observed(
     seed: u64,
     observe: &mut dyn FnMut(&Progress) -> Control,
 ) -> Result<SoftPacking, GenerateError> {
-    let start = (n, cv, phi, aspect, seed);
-    packing_renumbered_from(start, PACKING_RENUMBER_MIN_DISKS, observe)
+    let packing = soft_disk_packing_resumed(n, cv, phi, aspect, seed, None, observe)?;
+    match packing.minimum.stop {
+        SoftDiskStop::Interrupted => Err(GenerateError::Interrupted {
+            fire_steps: packing.minimum.fire_steps,
+        }),
+        _ => Ok(packing),
+    }
 }
 
-/// [`soft_disk_packing_observed`] for the start (n, cv, phi, aspect, seed), minimised in
+/// [`soft_disk_packing_observed`], the minimisation started from the centres of `from`
+/// instead of the drawn ones where it is given: a packing that an interrupted minimisation
+/// left, whose radii and box must be, bit for bit, those the settings draw (else
+/// [`GenerateError::NotThisPacking`]). FIRE starts at rest from there, so a resumed packing
+/// is a minimum of the same disks, not the bits of the uninterrupted one. An observer's
+/// [`Control::Stop`] returns the centres reached, with [`SoftDiskStop::Interrupted`] and the
+/// FIRE steps of this call.
+pub fn soft_disk_packing_resumed(
+    n: usize,
+    cv: Real,
+    phi: Real,
+    aspect: Real,
+    seed: u64,
+    from: Option<&Foam>,
+    observe: &mut dyn FnMut(&Progress) -> Control,
+) -> Result<SoftPacking, GenerateError> {
+    let start = (n, cv, phi, aspect, seed);
+    packing_renumbered_from(start, from, PACKING_RENUMBER_MIN_DISKS, observe)
+}
+
+/// [`soft_disk_packing_resumed`] for the start (n, cv, phi, aspect, seed), minimised in
 /// cell order from `renumber_from` disks on.
 fn packing_renumbered_from(
     (n, cv, phi, aspect, seed): (usize, Real, Real, Real, u64),
+    from: Option<&Foam>,
     renumber_from: usize,
     observe: &mut dyn FnMut(&Progress) -> Control,
 ) -> Result<SoftPacking, GenerateError> {
     let (mut rng, radii, disk_area) = seeded_radii(n, cv, phi, aspect, seed)?;
     let (lx, ly) = box_sides(disk_area / (1.0 - phi), aspect);
     let bx = PeriodicBox::new(lx, ly).map_err(FoamError::from)?;
-    let mut pos: Vec<Vec2> = (0..n)
-        .map(|_| Vec2::new(rng.random::<Real>() * lx, rng.random::<Real>() * ly))
-        .collect();
+    let mut pos: Vec<Vec2> = match from {
+        None => (0..n)
+            .map(|_| Vec2::new(rng.random::<Real>() * lx, rng.random::<Real>() * ly))
+            .collect(),
+        Some(foam) => {
+            let mismatch = if foam.len() != n {
+                Some(format!("has {} disks, not {n}", foam.len()))
+            } else if foam.radii() != radii.as_slice() {
+                Some("has other radii than the settings draw".to_string())
+            } else if foam.periodic_box() != &bx {
+                Some(format!(
+                    "has the box {} × {}, not {lx} × {ly}",
+                    foam.periodic_box().lx(),
+                    foam.periodic_box().ly()
+                ))
+            } else {
+                None
+            };
+            if let Some(detail) = mismatch {
+                return Err(GenerateError::NotThisPacking(detail));
+            }
+            foam.positions().to_vec()
+        }
+    };
     let protocol = JammingProtocol {
         force_tolerance: PACKING_FORCE_TOLERANCE,
         ..JammingProtocol::default()
@@ -909,20 +963,37 @@ fn packing_renumbered_from(
         let side = 2.0 * radii.iter().copied().fold(0.0, Real::max);
         crate::grid::cell_order(&bx, &pos, side)
     });
-    let minimum = match &order {
-        None => minimise_with(&bx, &mut pos, &radii, &protocol, &mut list, observe)?,
+    let outcome = match &order {
+        None => minimise_with(&bx, &mut pos, &radii, &protocol, &mut list, observe),
         Some(order) => {
             let mut work: Vec<Vec2> = order.iter().map(|&k| pos[k as usize]).collect();
             let work_radii: Vec<Real> = order.iter().map(|&k| radii[k as usize]).collect();
-            let minimum =
-                minimise_with(&bx, &mut work, &work_radii, &protocol, &mut list, observe)?;
+            let outcome = minimise_with(&bx, &mut work, &work_radii, &protocol, &mut list, observe);
             for (&k, p) in order.iter().zip(&work) {
                 pos[k as usize] = *p;
             }
-            minimum
+            outcome
         }
     };
     let pos: Vec<Vec2> = pos.iter().map(|p| bx.wrap(*p)).collect();
+    let minimum = match outcome {
+        Ok(minimum) => minimum,
+        // The centres reached, with their energy and largest force.
+        Err(GenerateError::Interrupted { fire_steps }) => {
+            let mut pairs = Vec::new();
+            CellGrid::new().candidate_pairs(&bx, &pos, &radii, 0.0, &mut pairs);
+            let mut force = vec![Vec2::ZERO; n];
+            let (energy, _) = soft_disk_forces(&bx, &pos, &radii, &pairs, &mut force);
+            SoftDiskMinimum {
+                energy_per_particle: energy / n as Real,
+                max_force: force.iter().map(|f| f.length()).fold(0.0, Real::max),
+                jammed: false,
+                stop: SoftDiskStop::Interrupted,
+                fire_steps,
+            }
+        }
+        Err(e) => return Err(e),
+    };
     let (contacts, rattlers, _, max_overlap) = contact_census(&bx, &pos, &radii);
     let foam = Foam::new(bx, Bubbles::new(pos, radii).map_err(FoamError::from)?)?;
     Ok(SoftPacking {
@@ -966,8 +1037,8 @@ mod tests {
     fn a_packing_minimised_in_cell_order_keeps_the_drawn_numbering() {
         let start = (2000, 0.2, 0.14, 1.0, 5);
         let quiet = &mut |_: &Progress| Control::Continue;
-        let drawn = packing_renumbered_from(start, usize::MAX, quiet).unwrap();
-        let sorted = packing_renumbered_from(start, 0, quiet).unwrap();
+        let drawn = packing_renumbered_from(start, None, usize::MAX, quiet).unwrap();
+        let sorted = packing_renumbered_from(start, None, 0, quiet).unwrap();
         assert_eq!(sorted.foam.radii(), drawn.foam.radii());
         assert_eq!(sorted.foam.periodic_box(), drawn.foam.periodic_box());
         assert_ne!(sorted.foam.positions(), drawn.foam.positions());
@@ -994,6 +1065,42 @@ mod tests {
             "energy per disk {e:e} against {:e}",
             sorted.minimum.energy_per_particle
         );
+    }
+
+    /// Stopped after 300 FIRE steps, a packing comes back with the centres reached, and
+    /// resumed from them it becomes a minimum of the same disks; a packing of other settings
+    /// is not resumed.
+    #[test]
+    fn an_interrupted_packing_resumes_to_a_minimum_of_the_same_disks() {
+        let mut stop_at_300 = |p: &Progress| {
+            if p.iterations >= 300 {
+                Control::Stop
+            } else {
+                Control::Continue
+            }
+        };
+        let part =
+            soft_disk_packing_resumed(500, 0.2, 0.14, 1.0, 3, None, &mut stop_at_300).unwrap();
+        assert_eq!(part.minimum.stop, SoftDiskStop::Interrupted);
+        assert_eq!(part.minimum.fire_steps, 300);
+        assert!(part.minimum.max_force > PACKING_FORCE_TOLERANCE);
+        let quiet = &mut |_: &Progress| Control::Continue;
+        let done =
+            soft_disk_packing_resumed(500, 0.2, 0.14, 1.0, 3, Some(&part.foam), quiet).unwrap();
+        assert_eq!(done.minimum.stop, SoftDiskStop::ForceBalanced);
+        assert!(done.minimum.max_force < PACKING_FORCE_TOLERANCE);
+        assert_eq!(done.foam.radii(), part.foam.radii());
+        let fresh = soft_disk_packing_in(500, 0.2, 0.14, 1.0, 3).unwrap();
+        assert_eq!(done.foam.radii(), fresh.foam.radii());
+        assert_eq!(done.foam.periodic_box(), fresh.foam.periodic_box());
+        for (seed, aspect) in [(4, 1.0), (3, 1.5)] {
+            let other =
+                soft_disk_packing_resumed(500, 0.2, 0.14, aspect, seed, Some(&part.foam), quiet);
+            assert!(
+                matches!(other, Err(GenerateError::NotThisPacking(_))),
+                "seed {seed}, aspect {aspect}: {other:?}"
+            );
+        }
     }
 
     #[test]

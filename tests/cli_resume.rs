@@ -604,8 +604,18 @@ fn a_relaxation_stopped_by_sigint_writes_the_state_it_reached_and_continues_from
     assert_eq!(more["stop"], "iteration_cap");
 }
 
+/// The key=value pairs of an XYZ file's comment line that `generate --packed` writes (no
+/// spaces inside its soft_disk_ values).
+fn comment_value(p: &Path, key: &str) -> Option<String> {
+    let text = read(p);
+    let comment = text.lines().nth(1).unwrap().to_string();
+    comment
+        .split(' ')
+        .find_map(|kv| kv.strip_prefix(&format!("{key}=")).map(str::to_string))
+}
+
 #[test]
-fn a_packed_generation_stopped_by_sigint_writes_nothing() {
+fn a_packed_generation_stopped_by_sigint_keeps_the_centres_reached_in_an_xyz_output() {
     let s = Scratch::new("packed-sigint");
     let d = s.path("run");
     std::fs::create_dir_all(&d).unwrap();
@@ -613,10 +623,108 @@ fn a_packed_generation_stopped_by_sigint_writes_nothing() {
     // arrives mid-minimisation on any machine.
     let (code, log) = sigint_after(&d, &packed_args("50000", "0.14", "1", "packed.xyz"), 1500);
     assert_eq!(code, 130, "{log}");
+    let last = log.lines().last().unwrap();
     assert!(
-        log.contains("mwfoam: stopped by SIGINT: generate --packed stopped after")
-            && log.contains("nothing was written"),
+        last.starts_with("mwfoam: stopped by SIGINT: generate --packed stopped after")
+            && last.contains("packed.xyz holds the centres reached (soft_disk_complete=false)")
+            && last.contains("rerun the same command to resume"),
         "{log}"
     );
-    assert!(!d.join("packed.xyz").exists());
+    let partial = d.join("packed.xyz");
+    assert_eq!(read(&partial).lines().next(), Some("50000"));
+    assert_eq!(
+        comment_value(&partial, "soft_disk_complete").as_deref(),
+        Some("false")
+    );
+    assert_eq!(
+        comment_value(&partial, "generator").as_deref(),
+        Some("soft_disk_packing")
+    );
+    // A JSON output has no place for an unfinished packing: nothing is written.
+    let (code, log) = sigint_after(&d, &packed_args("50000", "0.14", "1", "packed.json"), 1500);
+    assert_eq!(code, 130, "{log}");
+    assert!(log.contains("nothing was written"), "{log}");
+    assert!(!d.join("packed.json").exists());
+}
+
+#[test]
+fn a_packed_generation_at_its_max_walltime_resumes_to_the_uninterrupted_packing() {
+    let s = Scratch::new("packed-walltime");
+    let d = s.path("run");
+    std::fs::create_dir_all(&d).unwrap();
+    let args = |out: &'static str, extra: &[&'static str]| {
+        let mut a = packed_args("2000", "0.14", "2", out);
+        a.extend_from_slice(extra);
+        a
+    };
+    let o = run_in(&d, &args("p.xyz", &["--max-walltime", "0"]));
+    let log = stderr(&o);
+    assert_eq!(o.status.code(), Some(124), "{log}");
+    assert!(
+        log.lines().last().unwrap().starts_with(
+            "mwfoam: stopped at the --max-walltime limit of 0 s: generate --packed stopped \
+             after 0 soft-disk FIRE steps"
+        ),
+        "{log}"
+    );
+    let partial = d.join("p.xyz");
+    assert_eq!(
+        comment_value(&partial, "soft_disk_complete").as_deref(),
+        Some("false")
+    );
+    assert_eq!(
+        comment_value(&partial, "soft_disk_fire_steps").as_deref(),
+        Some("0")
+    );
+    // Stopped before its first step, the minimisation resumes from the drawn centres at rest,
+    // which is where an uninterrupted one starts: the same packing, bit for bit.
+    let log = ok_in(&d, &args("p.xyz", &[]));
+    assert!(
+        log.contains("resuming from p.xyz (0 soft-disk FIRE steps so far)"),
+        "{log}"
+    );
+    ok_in(&d, &args("q.xyz", &[]));
+    let without_command = |p: &Path| -> String {
+        read(p)
+            .lines()
+            .enumerate()
+            .map(|(k, l)| {
+                if k == 1 {
+                    l.split(" command=").next().unwrap()
+                } else {
+                    l
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    assert_eq!(without_command(&partial), without_command(&d.join("q.xyz")));
+    assert_eq!(
+        comment_value(&partial, "soft_disk_complete").as_deref(),
+        Some("true")
+    );
+    // Run again on the finished packing, the command makes it afresh (the same file).
+    ok_in(&d, &args("p.xyz", &[]));
+    assert_eq!(without_command(&partial), without_command(&d.join("q.xyz")));
+}
+
+#[test]
+fn an_unfinished_packing_of_other_settings_is_refused_and_kept() {
+    let s = Scratch::new("packed-other");
+    let d = s.path("run");
+    std::fs::create_dir_all(&d).unwrap();
+    let mut begin = packed_args("300", "0.14", "2", "p.xyz");
+    begin.extend_from_slice(&["--max-walltime", "0"]);
+    assert_eq!(run_in(&d, &begin).status.code(), Some(124));
+    let before = read(&d.join("p.xyz"));
+    let o = run_in(&d, &packed_args("300", "0.14", "3", "p.xyz"));
+    let log = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{log}");
+    assert_eq!(log.lines().count(), 1, "{log}");
+    assert!(
+        log.contains("p.xyz holds an unfinished packing that is not this command's")
+            && log.contains("other radii"),
+        "{log}"
+    );
+    assert_eq!(read(&d.join("p.xyz")), before);
 }

@@ -53,8 +53,8 @@ pub use state::{
 };
 pub use text::{parse_text, read_text};
 pub use xyz::{
-    format_state_xyz, format_xyz, parse_xyz, parse_xyz_seed, read_xyz, read_xyz_seed,
-    write_state_file_xyz, write_state_xyz, write_xyz,
+    format_state_xyz, format_xyz, parse_xyz, parse_xyz_key, parse_xyz_seed, read_xyz,
+    read_xyz_seed, write_state_file_xyz, write_state_xyz, write_xyz,
 };
 
 use crate::bubbles::Bubbles;

@@ -248,17 +248,19 @@ pub fn read_xyz_seed(path: &Path) -> Result<Option<u64>, IoError> {
 
 /// What [`read_xyz_seed`] does with the file's text; `path` names the file in errors.
 pub fn parse_xyz_seed(text: &str, path: &Path) -> Result<Option<u64>, IoError> {
+    Ok(parse_xyz_key(text, path, "seed")?.and_then(|v| v.parse().ok()))
+}
+
+/// The value of `key` (case-insensitive) on the comment line of an extended XYZ text, read
+/// as [`read_xyz`] reads it; None without one. `path` names the file in errors.
+pub fn parse_xyz_key(text: &str, path: &Path, key: &str) -> Result<Option<String>, IoError> {
     let Some((line, comment)) = numbered_lines(strip_bom(text)).nth(1) else {
         return Ok(None);
     };
     let pairs = comment_pairs(comment, &Location::line(path, line))?;
-    Ok(pairs.into_iter().find_map(|(k, v)| {
-        if k.eq_ignore_ascii_case("seed") {
-            v?.parse().ok()
-        } else {
-            None
-        }
-    }))
+    Ok(pairs
+        .into_iter()
+        .find_map(|(k, v)| if k.eq_ignore_ascii_case(key) { v } else { None }))
 }
 
 /// The key=value pairs of a comment line (bare words have no value).

@@ -65,7 +65,9 @@ no loop sees within a second (while reading, writing or analysing; in the other 
 once). Rerunning the same command into
 the same -o DIR resumes where it stopped, to results byte-identical to an uninterrupted run
 (except wall-time columns). `relax` stops the same way and writes the state it reached
-(converged = false, stop = interrupted), from which a new `relax` continues.
+(converged = false, stop = interrupted), from which a new `relax` continues; `generate
+--packed` writes the centres it reached to an .xyz output (soft_disk_complete=false), from
+which the same command resumes.
 
 Progress: `relax` and `sweep` print a line to stderr every 15 s of a long relaxation
 (iterations so far, the φ being relaxed while `relax` continues in φ itself, and the
@@ -395,9 +397,12 @@ Use it down to φ = 0.13; for drier foams relax the packing at 0.14 and sweep do
 (from a packing at 0.12 a soft-disk overlap can exceed the Morse–Witten validity limit).
 Reports the soft-disk steps, contacts, rattlers and largest overlap on stderr and in the XYZ
 comment (soft_disk_fire_steps, soft_disk_max_force, soft_disk_contacts, soft_disk_rattlers,
-soft_disk_max_overlap). Large packings take minutes (10⁵ bubbles: 44 645 steps, 4 min): a
-progress line every 15 s, and SIGINT or SIGTERM stops the minimisation and writes nothing
-(exit code 130 or 143).
+soft_disk_max_overlap, soft_disk_complete). Large packings take minutes to hours (10⁵
+bubbles: 44 645 steps, 4 min; 10⁶: hours): a progress line every 15 s. On SIGINT, SIGTERM or
+at --max-walltime the minimisation stops (exit code 130, 143 or 124) and an .xyz output holds
+the centres reached, with soft_disk_complete=false; the same command run again resumes from
+them (FIRE restarts at rest, so the packing is a minimum of the same disks, not bit for bit
+the uninterrupted one). A .json output writes nothing on a stop.
 
 --jammed (no --phi): the protocol of O'Hern, Silbert, Liu & Nagel, PRE 68, 011306 (2003).
 Soft disks with pair energy V = ½ (1 − d/(R_i + R_j))² start at random positions at packing
@@ -417,7 +422,9 @@ Examples:
   mwfoam generate --n 100 --polydispersity 0.2 --phi 0.18 --seed 1 -o start.xyz
   mwfoam generate --n 100 --polydispersity 0.2 --phi 0.18 --aspect 2 --seed 1 -o wide.xyz
   mwfoam generate --n 256 --polydispersity 0.2 --jammed --seed 1 -o jammed.xyz
-  mwfoam generate --n 10000 --polydispersity 0.2 --phi 0.14 --packed --seed 1 -o packed.xyz")
+  mwfoam generate --n 10000 --polydispersity 0.2 --phi 0.14 --packed --seed 1 -o packed.xyz
+  mwfoam generate --n 1000000 --polydispersity 0.2 --phi 0.14 --packed --seed 1 --max-walltime 2h -o big.xyz
+                                                            (again to go on)")
 )]
 pub struct GenerateArgs {
     /// Number of bubbles N (≥ 2, and at most what this machine's memory holds at about 6 kB
@@ -445,6 +452,11 @@ pub struct GenerateArgs {
     /// jammed foam at φ down to 0.13 (relax it at the same φ), without sweeping down from 0.17.
     #[arg(long, requires = "phi", conflicts_with = "jammed")]
     pub packed: bool,
+    /// With --packed: stop the soft-disk minimisation after this wall time (`90`, `30m`,
+    /// `2h`), as on SIGINT, with exit code 124. An .xyz output then holds the centres reached
+    /// (soft_disk_complete=false), and the same command run again resumes from them.
+    #[arg(long, value_name = "TIME", value_parser = crate::util::parse_duration, requires = "packed")]
+    pub max_walltime: Option<std::time::Duration>,
     /// Output file: extended XYZ (`.xyz`, `.extxyz`), or an mwfoam JSON state (`.json`); any
     /// other extension is refused.
     #[arg(short = 'o', long = "output", value_name = "OUT.xyz", value_parser = configuration_output)]

@@ -2,13 +2,16 @@
 //! soft-disk packing at a given φ, written as extended XYZ or a state.
 
 use crate::cli::GenerateArgs;
-use crate::util::{command_line, CliError, Stop, Watch};
+use crate::util::{command_line, resume_hint, CliError, Stop, Watch};
+use mwfoam::foam::Foam;
 use mwfoam::generate::{
-    jammed_packing, random_unjammed_in, soft_disk_packing_observed, GenerateError, JammingProtocol,
-    PACKING_FORCE_TOLERANCE,
+    jammed_packing, random_unjammed_in, soft_disk_packing_resumed, GenerateError, JammingProtocol,
+    SoftDiskStop, PACKING_FORCE_TOLERANCE,
 };
-use mwfoam::io::fmt_real;
+use mwfoam::io::{fmt_real, parse_xyz, parse_xyz_key};
+use mwfoam::solver::Progress;
 use mwfoam::study::files::write_generated;
+use std::path::Path;
 use std::time::Instant;
 
 pub fn run(a: &GenerateArgs) -> Result<(), CliError> {
@@ -124,25 +127,56 @@ fn run_jammed(a: &GenerateArgs) -> Result<(), CliError> {
 }
 
 /// `--packed`: soft disks minimised at φ, the start of a jammed foam. A progress line every
-/// 15 s; SIGINT or SIGTERM stops the minimisation and writes nothing.
+/// 15 s. On SIGINT, SIGTERM or at --max-walltime the minimisation stops; an XYZ output then
+/// holds the centres reached (`soft_disk_complete=false`), from which the same command
+/// resumes.
 fn run_packed(a: &GenerateArgs, phi: f64) -> Result<(), CliError> {
     let start = Instant::now();
-    let stop = Stop::install(None)?;
+    let stop = Stop::install(a.max_walltime)?;
+    let xyz_output = !a
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"));
+    let resume = if xyz_output {
+        unfinished_packing(&a.output)
+    } else {
+        None
+    };
+    let before = resume.as_ref().map_or(0, |r| r.fire_steps);
+    // Said at the first step, once the packing is known to be this command's.
+    let mut resuming = resume.is_some();
     let mut watch = Watch::soft_disks("generate --packed".into(), &stop, PACKING_FORCE_TOLERANCE);
-    let packing =
-        soft_disk_packing_observed(a.n, a.polydispersity, phi, a.aspect, a.seed, &mut |p| {
-            watch.observe(p)
-        });
+    let packing = soft_disk_packing_resumed(
+        a.n,
+        a.polydispersity,
+        phi,
+        a.aspect,
+        a.seed,
+        resume.as_ref().map(|r| &r.foam),
+        &mut |p| {
+            if resuming {
+                log!(
+                    "generate --packed: resuming from {} ({before} soft-disk FIRE steps so far)",
+                    a.output.display()
+                );
+                resuming = false;
+            }
+            watch.observe(&Progress {
+                iterations: before + p.iterations,
+                ..*p
+            })
+        },
+    );
     let p = match packing {
         Ok(p) => p,
-        Err(GenerateError::Interrupted { fire_steps }) => {
-            return Err(CliError::Stopped {
-                cause: stop.cause().expect("only a stop interrupts"),
-                message: format!(
-                    "generate --packed stopped after {fire_steps} soft-disk FIRE steps; nothing \
-                     was written"
-                ),
-            })
+        Err(GenerateError::NotThisPacking(detail)) => {
+            return Err(CliError::Input(format!(
+                "{} holds an unfinished packing that is not this command's: it {detail}; \
+                 finish it with the command that began it (its `command` key), or remove the \
+                 file",
+                a.output.display()
+            )))
         }
         Err(e) => {
             return Err(CliError::Input(format!(
@@ -153,13 +187,25 @@ fn run_packed(a: &GenerateArgs, phi: f64) -> Result<(), CliError> {
         }
     };
     let m = &p.minimum;
+    let fire_steps = before + m.fire_steps;
+    let complete = m.stop != SoftDiskStop::Interrupted;
+    if !complete && !xyz_output {
+        return Err(CliError::Stopped {
+            cause: stop.cause().expect("only a stop interrupts"),
+            message: format!(
+                "generate --packed stopped after {fire_steps} soft-disk FIRE steps; nothing \
+                 was written (an .xyz output keeps the centres reached, to resume from)"
+            ),
+        });
+    }
     let extra = vec![
         ("generator", "soft_disk_packing".to_string()),
-        ("soft_disk_fire_steps", m.fire_steps.to_string()),
+        ("soft_disk_fire_steps", fire_steps.to_string()),
         ("soft_disk_max_force", fmt_real(m.max_force)),
         ("soft_disk_contacts", p.contacts.to_string()),
         ("soft_disk_rattlers", p.rattlers.to_string()),
         ("soft_disk_max_overlap", fmt_real(p.max_overlap)),
+        ("soft_disk_complete", complete.to_string()),
     ];
     write_generated(
         &a.output,
@@ -169,6 +215,20 @@ fn run_packed(a: &GenerateArgs, phi: f64) -> Result<(), CliError> {
         command_line(),
         extra,
     )?;
+    if !complete {
+        let cause = stop.cause().expect("only a stop interrupts");
+        return Err(CliError::Stopped {
+            cause,
+            message: format!(
+                "generate --packed stopped after {fire_steps} soft-disk FIRE steps (largest net \
+                 force {:.2e}, tolerance {PACKING_FORCE_TOLERANCE:.0e}); {} holds the centres \
+                 reached (soft_disk_complete=false); {}",
+                m.max_force,
+                a.output.display(),
+                resume_hint(cause)
+            ),
+        });
+    }
     let bx = p.foam.periodic_box();
     let b = p.foam.bubbles();
     log!(
@@ -180,7 +240,7 @@ fn run_packed(a: &GenerateArgs, phi: f64) -> Result<(), CliError> {
         bx.lx(),
         bx.ly(),
         p.foam.liquid_fraction(),
-        m.fire_steps,
+        fire_steps,
         m.max_force,
         p.contacts,
         p.rattlers,
@@ -192,4 +252,28 @@ fn run_packed(a: &GenerateArgs, phi: f64) -> Result<(), CliError> {
         a.output.display()
     );
     Ok(())
+}
+
+/// A packing that an interrupted `generate --packed` left in its output.
+struct Unfinished {
+    foam: Foam,
+    fire_steps: usize,
+}
+
+/// The unfinished packing in `path`: a regular file that reads as extended XYZ with
+/// `generator=soft_disk_packing` and `soft_disk_complete=false`. Anything else (no file, a
+/// finished packing, another file, a special file) is None, and the run starts afresh and
+/// overwrites it, as it always has.
+fn unfinished_packing(path: &Path) -> Option<Unfinished> {
+    if !std::fs::metadata(path).is_ok_and(|m| m.is_file()) {
+        return None;
+    }
+    let text = std::fs::read_to_string(path).ok()?;
+    let key = |k: &str| parse_xyz_key(&text, path, k).ok().flatten();
+    if key("generator")? != "soft_disk_packing" || key("soft_disk_complete")? != "false" {
+        return None;
+    }
+    let fire_steps = key("soft_disk_fire_steps")?.parse().ok()?;
+    let foam = parse_xyz(&text, path).ok()?.foam;
+    Some(Unfinished { foam, fire_steps })
 }
