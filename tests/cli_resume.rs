@@ -614,6 +614,16 @@ fn comment_value(p: &Path, key: &str) -> Option<String> {
         .find_map(|kv| kv.strip_prefix(&format!("{key}=")).map(str::to_string))
 }
 
+/// Assert that the comment line of `p` has `key=value`.
+fn assert_comment(p: &Path, key: &str, value: &str) {
+    assert_eq!(
+        comment_value(p, key).as_deref(),
+        Some(value),
+        "{}: {key}",
+        p.display()
+    );
+}
+
 #[test]
 fn a_packed_generation_stopped_by_sigint_keeps_the_centres_reached_in_an_xyz_output() {
     let s = Scratch::new("packed-sigint");
@@ -632,14 +642,8 @@ fn a_packed_generation_stopped_by_sigint_keeps_the_centres_reached_in_an_xyz_out
     );
     let partial = d.join("packed.xyz");
     assert_eq!(read(&partial).lines().next(), Some("50000"));
-    assert_eq!(
-        comment_value(&partial, "soft_disk_complete").as_deref(),
-        Some("false")
-    );
-    assert_eq!(
-        comment_value(&partial, "generator").as_deref(),
-        Some("soft_disk_packing")
-    );
+    assert_comment(&partial, "soft_disk_complete", "false");
+    assert_comment(&partial, "generator", "soft_disk_packing");
     // A JSON output has no place for an unfinished packing: nothing is written.
     let (code, log) = sigint_after(&d, &packed_args("50000", "0.14", "1", "packed.json"), 1500);
     assert_eq!(code, 130, "{log}");
@@ -668,14 +672,8 @@ fn a_packed_generation_at_its_max_walltime_resumes_to_the_uninterrupted_packing(
         "{log}"
     );
     let partial = d.join("p.xyz");
-    assert_eq!(
-        comment_value(&partial, "soft_disk_complete").as_deref(),
-        Some("false")
-    );
-    assert_eq!(
-        comment_value(&partial, "soft_disk_fire_steps").as_deref(),
-        Some("0")
-    );
+    assert_comment(&partial, "soft_disk_complete", "false");
+    assert_comment(&partial, "soft_disk_fire_steps", "0");
     // Stopped before its first step, the minimisation resumes from the drawn centres at rest,
     // which is where an uninterrupted one starts: the same packing, bit for bit.
     let log = ok_in(&d, &args("p.xyz", &[]));
@@ -699,10 +697,7 @@ fn a_packed_generation_at_its_max_walltime_resumes_to_the_uninterrupted_packing(
             .join("\n")
     };
     assert_eq!(without_command(&partial), without_command(&d.join("q.xyz")));
-    assert_eq!(
-        comment_value(&partial, "soft_disk_complete").as_deref(),
-        Some("true")
-    );
+    assert_comment(&partial, "soft_disk_complete", "true");
     // Run again on the finished packing, the command makes it afresh (the same file).
     ok_in(&d, &args("p.xyz", &[]));
     assert_eq!(without_command(&partial), without_command(&d.join("q.xyz")));
