@@ -164,10 +164,15 @@ def generate(
     packed: bool = False,
     aspect: float = 1.0,
     stop: Optional[Stop] = None,
+    resume: Optional[Foam] = None,
 ) -> Foam:
     """Random foam as ``mwfoam generate``: log-normal radii of CV ``polydispersity`` (mean 1),
     liquid fraction ``phi``, box aspect Lx/Ly; deterministic for ``seed``. ``packed=True``: a
-    soft-disk packing at φ (jammed start down to φ = 0.13; relax it at the same φ)."""
+    soft-disk packing at φ (jammed start down to φ = 0.13; relax it at the same φ). A packing
+    stopped by ``stop`` (``InterruptedError``) or Ctrl-C (``KeyboardInterrupt``) leaves the
+    centres reached in the exception's ``foam`` (and its FIRE steps in ``soft_disk_steps``);
+    ``resume=e.foam``, or ``read`` of an unfinished ``.xyz`` packing of the CLI, goes on from
+    there (its radii and box must be those the other arguments draw, else ``ValueError``)."""
 
 def sweep(
     start: Union[_Path, Foam],

@@ -4,7 +4,7 @@
 //! - Arrays cross as numpy arrays (`float64`, `int64`, `bool`), copied once each way: into
 //!   the crate's foam when one is built, out of it when a result is read.
 //! - Relaxations and packings run with the GIL released. Their observer
-//!   ([`mwfoam::solver::relax_observed`], [`mwfoam::generate::soft_disk_packing_observed`])
+//!   ([`mwfoam::solver::relax_observed`], [`mwfoam::generate::soft_disk_packing_resumed`])
 //!   stops them at the next iteration when a [`Stop`] is set, or when a Python signal handler
 //!   raises (Ctrl-C), which it runs every [`SIGNAL_CHECK_EVERY`].
 //! - Library errors become Python exceptions carrying the library's message: `ValueError`
@@ -13,7 +13,9 @@
 use mwfoam::analysis;
 use mwfoam::bubbles::Bubbles;
 use mwfoam::foam::Foam;
-use mwfoam::generate::{random_unjammed_in, soft_disk_packing_observed, GenerateError};
+use mwfoam::generate::{
+    random_unjammed_in, soft_disk_packing_resumed, GenerateError, SoftDiskMinimum, SoftDiskStop,
+};
 use mwfoam::io::{self, IoError, StateRecord};
 use mwfoam::math::Vec2;
 use mwfoam::solver::{self, Control, Progress, Scheme, SolveReport, SolverParams};
@@ -663,10 +665,15 @@ fn read(py: Python<'_>, path: PathBuf, r#box: Option<(f64, f64)>) -> PyResult<Py
 ///
 /// packed=False: overlap-free and unjammed (φ ≳ 0.17). packed=True: a soft-disk packing at
 /// φ, the start of a jammed foam down to φ = 0.13 (relax it at the same φ). The GIL is
-/// released; a packing stops on Ctrl-C or `stop` like a relaxation (nothing is returned,
-/// the exception propagates; a set `stop` raises `InterruptedError`).
+/// released; a packing stops on Ctrl-C or `stop` like a relaxation: a set `stop` raises
+/// `InterruptedError`, Ctrl-C `KeyboardInterrupt`, and either exception carries the centres
+/// reached as its attribute `foam` and the soft-disk FIRE steps so far as `soft_disk_steps`.
+/// `resume=that_foam` (or `read` of an unfinished packing `mwfoam generate --packed` wrote)
+/// minimises on from those centres; its radii and box must be, bit for bit, those the other
+/// arguments draw (else `ValueError`). A packing stopped before its first step resumes to
+/// exactly the uninterrupted one; one stopped later to a minimum of the same disks.
 #[pyfunction]
-#[pyo3(signature = (n, polydispersity, phi, seed, packed=false, aspect=1.0, stop=None))]
+#[pyo3(signature = (n, polydispersity, phi, seed, packed=false, aspect=1.0, stop=None, resume=None))]
 #[allow(clippy::too_many_arguments)]
 fn generate(
     py: Python<'_>,
@@ -677,34 +684,76 @@ fn generate(
     packed: bool,
     aspect: f64,
     stop: Option<PyRef<'_, Stop>>,
+    resume: Option<PyRef<'_, PyFoam>>,
 ) -> PyResult<PyFoam> {
     if n < 2 {
         return Err(PyValueError::new_err(format!(
             "n = {n}: a foam needs at least 2 bubbles"
         )));
     }
+    if resume.is_some() && !packed {
+        return Err(PyValueError::new_err(
+            "resume= continues a soft-disk packing: give packed=True",
+        ));
+    }
+    let from = resume.as_deref().map(|f| &f.foam);
     let stop = token(stop.as_deref());
     let (made, raised) = run_watched(py, &stop, || {
         if packed {
-            soft_disk_packing_observed(n, polydispersity, phi, aspect, seed, &mut stop_when(&stop))
-                .map(|p| p.foam)
+            soft_disk_packing_resumed(
+                n,
+                polydispersity,
+                phi,
+                aspect,
+                seed,
+                from,
+                &mut stop_when(&stop),
+            )
+            .map(|p| (p.foam, Some(p.minimum)))
         } else {
-            random_unjammed_in(n, polydispersity, phi, aspect, seed)
+            random_unjammed_in(n, polydispersity, phi, aspect, seed).map(|f| (f, None))
         }
     });
-    if let Some(e) = raised {
-        return Err(e);
-    }
-    match made {
-        Ok(foam) => Ok(PyFoam::new_unsolved(foam, Some(seed))),
-        Err(e @ GenerateError::Interrupted { .. }) => {
-            Err(pyo3::exceptions::PyInterruptedError::new_err(e.to_string()))
-        }
-        Err(e) => Err(PyValueError::new_err(format!(
+    let made = made.map_err(|e| {
+        PyValueError::new_err(format!(
             "cannot generate {n} bubbles at φ = {phi} with polydispersity {polydispersity}, \
              aspect {aspect} (seed {seed}): {e}"
-        ))),
+        ))
+    });
+    let (foam, minimum) = match (made, raised) {
+        (Ok((foam, Some(m))), Some(e)) => return Err(with_centres(py, e, foam, seed, &m)?),
+        (Ok(_), Some(e)) | (Err(_), Some(e)) => return Err(e),
+        (Ok(made), None) => made,
+        (Err(e), None) => return Err(e),
+    };
+    match minimum {
+        Some(m) if m.stop == SoftDiskStop::Interrupted => {
+            let e = pyo3::exceptions::PyInterruptedError::new_err(format!(
+                "{}; the centres reached are this exception's `foam` \
+                 (generate(..., resume=e.foam) goes on)",
+                GenerateError::Interrupted {
+                    fire_steps: m.fire_steps
+                }
+            ));
+            Err(with_centres(py, e, foam, seed, &m)?)
+        }
+        _ => Ok(PyFoam::new_unsolved(foam, Some(seed))),
     }
+}
+
+/// `e` with the centres a packing reached as its attribute `foam`, and the soft-disk FIRE
+/// steps of the call as `soft_disk_steps`.
+fn with_centres(
+    py: Python<'_>,
+    e: PyErr,
+    foam: Foam,
+    seed: u64,
+    minimum: &SoftDiskMinimum,
+) -> PyResult<PyErr> {
+    let value = e.value(py);
+    value.setattr("foam", PyFoam::new_unsolved(foam, Some(seed)))?;
+    value.setattr("soft_disk_steps", minimum.fire_steps)?;
+    Ok(e)
 }
 
 fn study_error(e: study::StudyError) -> PyErr {

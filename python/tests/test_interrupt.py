@@ -2,6 +2,7 @@
 
 import os
 import signal
+import subprocess
 import threading
 import time
 
@@ -109,8 +110,81 @@ def test_a_signal_handler_that_sets_a_stop_returns_the_interrupted_result():
     assert r.stop == "interrupted" and r.iterations > 0
 
 
-def test_a_packing_stops_on_a_set_stop():
+PACKING = dict(n=2000, polydispersity=0.2, phi=0.14, seed=1, packed=True)
+
+
+def test_a_packing_stopped_before_its_first_step_resumes_to_the_uninterrupted_one():
     stop = mwfoam.Stop()
     stop.set()
-    with pytest.raises(InterruptedError, match="stopped by its observer"):
-        mwfoam.generate(2000, 0.2, 0.14, seed=1, packed=True, stop=stop)
+    with pytest.raises(InterruptedError, match="stopped by its observer after 0") as caught:
+        mwfoam.generate(**PACKING, stop=stop)
+    drawn = caught.value.foam
+    assert caught.value.soft_disk_steps == 0
+    whole = mwfoam.generate(**PACKING)
+    assert drawn.radii.tolist() == whole.radii.tolist() and drawn.box == whole.box
+    assert drawn.positions.tolist() != whole.positions.tolist()
+    # From the drawn centres at rest, as an uninterrupted packing starts: the same bits.
+    resumed = mwfoam.generate(**PACKING, resume=drawn)
+    assert resumed.positions.tolist() == whole.positions.tolist()
+    assert resumed.seed == whole.seed == 1
+
+
+def test_a_packing_resumes_from_the_centres_the_cli_kept(tmp_path, cli):
+    args = ["generate", "--n", 2000, "--polydispersity", 0.2, "--phi", 0.14, "--seed", 1,
+            "--packed", "-o", "p.xyz"]
+    with pytest.raises(subprocess.CalledProcessError) as stopped:
+        cli(*args, "--max-walltime", "0", cwd=tmp_path)
+    assert stopped.value.returncode == 124, stopped.value.stderr
+    kept = mwfoam.read(tmp_path / "p.xyz")
+    resumed = mwfoam.generate(**PACKING, resume=kept)
+    cli(*args, cwd=tmp_path)
+    by_cli = mwfoam.read(tmp_path / "p.xyz")
+    assert resumed.positions.tolist() == by_cli.positions.tolist()
+    assert resumed.positions.tolist() == mwfoam.generate(**PACKING).positions.tolist()
+
+
+def test_a_packing_stopped_mid_way_keeps_the_centres_reached():
+    settings = dict(PACKING, n=8000)
+    # Stop's clock starts here: an 8000-disk packing takes thousands of steps, not 0.2 s.
+    with pytest.raises(InterruptedError, match="stopped by its observer") as caught:
+        mwfoam.generate(**settings, stop=mwfoam.Stop(walltime=0.2))
+    reached, steps = caught.value.foam, caught.value.soft_disk_steps
+    assert steps > 0
+    with pytest.raises(InterruptedError) as at_once:
+        mwfoam.generate(**settings, stop=mwfoam.Stop(walltime=0.0))
+    drawn = at_once.value.foam
+    assert at_once.value.soft_disk_steps == 0
+    assert reached.radii.tolist() == drawn.radii.tolist() and reached.box == drawn.box
+    assert reached.positions.tolist() != drawn.positions.tolist()
+    # A resumed call starts from the centres it is given ...
+    with pytest.raises(InterruptedError) as again:
+        mwfoam.generate(**settings, resume=reached, stop=mwfoam.Stop(walltime=0.0))
+    assert again.value.foam.positions.tolist() == reached.positions.tolist()
+    # ... and minimises on from there.
+    done = mwfoam.generate(**settings, resume=reached)
+    assert done.radii.tolist() == drawn.radii.tolist() and done.box == drawn.box
+    assert done.positions.tolist() != reached.positions.tolist()
+
+
+def test_ctrl_c_stops_a_packing_and_raises_with_the_centres_reached():
+    timer = kill_later(0.3)
+    try:
+        with pytest.raises(KeyboardInterrupt) as caught:
+            mwfoam.generate(**dict(PACKING, n=8000))
+    finally:
+        timer.join()
+    assert caught.value.soft_disk_steps > 0 and len(caught.value.foam) == 8000
+
+
+def test_a_packing_resumes_only_from_its_own_disks():
+    stop = mwfoam.Stop()
+    stop.set()
+    with pytest.raises(InterruptedError) as caught:
+        mwfoam.generate(**PACKING, stop=stop)
+    kept = caught.value.foam
+    with pytest.raises(ValueError, match="has other radii than the settings draw"):
+        mwfoam.generate(**dict(PACKING, seed=2), resume=kept)
+    with pytest.raises(ValueError, match="has the box"):
+        mwfoam.generate(**dict(PACKING, aspect=2.0), resume=kept)
+    with pytest.raises(ValueError, match="give packed=True"):
+        mwfoam.generate(**dict(PACKING, packed=False), resume=kept)
