@@ -261,14 +261,12 @@ struct Unfinished {
 }
 
 /// The unfinished packing in `path`: a regular file that reads as extended XYZ with
-/// `generator=soft_disk_packing` and `soft_disk_complete=false`. Anything else (no file, a
-/// finished packing, another file, a special file) is None, and the run starts afresh and
-/// overwrites it, as it always has.
+/// `generator=soft_disk_packing` and `soft_disk_complete=false`, read as every input is
+/// ([`mwfoam::io::read_to_string`]: at most 4 GiB). Anything else (no file, a finished
+/// packing, another file, a special file, a larger one) is None, and the run starts afresh
+/// and overwrites it, as it always has.
 fn unfinished_packing(path: &Path) -> Option<Unfinished> {
-    if !std::fs::metadata(path).is_ok_and(|m| m.is_file()) {
-        return None;
-    }
-    let text = std::fs::read_to_string(path).ok()?;
+    let text = mwfoam::io::read_to_string(path).ok()?;
     let key = |k: &str| parse_xyz_key(&text, path, k).ok().flatten();
     if key("generator")? != "soft_disk_packing" || key("soft_disk_complete")? != "false" {
         return None;
