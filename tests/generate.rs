@@ -503,6 +503,19 @@ fn soft_disk_packing_is_a_jammed_force_balance_at_the_given_phi() {
     ));
 }
 
+/// BENCHMARKS.md ("What to expect") gives the soft-disk steps of the packings it relaxes
+/// (`mwfoam generate --n N --polydispersity 0.2 --phi 0.14 --packed --seed 1`): a change of
+/// the minimiser's arithmetic (the order of a sum, a fused loop) would change them, and with
+/// them every figure measured on those packings.
+#[test]
+fn the_documented_packings_take_their_documented_soft_disk_steps() {
+    for (n, steps) in [(100, 1110), (1000, 6523)] {
+        let p = soft_disk_packing_in(n, 0.2, 0.14, 1.0, 1).unwrap();
+        assert_eq!(p.minimum.fire_steps, steps, "{n} disks");
+        assert_eq!(p.minimum.stop, SoftDiskStop::ForceBalanced);
+    }
+}
+
 /// The point of the packing: the default solver relaxes it at the same φ to a Morse–Witten
 /// equilibrium that passes conditions (A)–(D), re-checked independently; and drier foams are
 /// made from the packing at 0.14 in steps of 0.01. Straight from a packing at 0.12 this seed
