@@ -35,4 +35,5 @@ def cli():
             text=True,
         )
 
+    run.exe = exe
     return run
