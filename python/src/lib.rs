@@ -667,7 +667,8 @@ fn read(py: Python<'_>, path: PathBuf, r#box: Option<(f64, f64)>) -> PyResult<Py
 /// φ, the start of a jammed foam down to φ = 0.13 (relax it at the same φ). The GIL is
 /// released; a packing stops on Ctrl-C or `stop` like a relaxation: a set `stop` raises
 /// `InterruptedError`, Ctrl-C `KeyboardInterrupt`, and either exception carries the centres
-/// reached as its attribute `foam` and the soft-disk FIRE steps so far as `soft_disk_steps`.
+/// reached as its attribute `foam` and the soft-disk FIRE steps of the call as
+/// `soft_disk_steps`.
 /// `resume=that_foam` (or `read` of an unfinished packing `mwfoam generate --packed` wrote)
 /// minimises on from those centres; its radii and box must be, bit for bit, those the other
 /// arguments draw (else `ValueError`). A packing stopped before its first step resumes to
