@@ -852,7 +852,7 @@ pub struct SoftPacking {
 }
 
 /// A packing of `n` soft disks at liquid fraction `phi` — the start of a jammed foam below
-/// the reach of [`random_unjammed_in`] (φ ≳ 0.17), down to φ = 0.13 (see below). Radii, box and seed use as in
+/// the reach of [`random_unjammed_in`] (φ ≳ 0.17) (see below). Radii, box and seed use as in
 /// [`random_unjammed_in`] (so the bubbles are the same for a seed); the centres are
 /// uniformly random in the box at φ, and the soft-disk energy V = Σ ½ (1 − d/σ)² of
 /// O'Hern et al. (PRE 68, 011306 (2003), eq. 1) is minimised by FIRE
@@ -862,7 +862,8 @@ pub struct SoftPacking {
 /// fixed φ without the bisection for φ_J. Below jamming the disks overlap by up to a few
 /// percent of σ, so the foam is not a Morse–Witten equilibrium; relaxing it at the same φ
 /// makes one (tested at φ = 0.14 and 0.13; at 0.12 a soft-disk overlap can exceed the
-/// validity limit of eq. (10), so drier foams are stepped down from 0.14). Deterministic
+/// validity limit of eq. (10), and [`crate::solver::relax_at`] then relaxes the packing
+/// wetter first and steps back down). Deterministic
 /// for a seed.
 pub fn soft_disk_packing_in(
     n: usize,

@@ -346,33 +346,25 @@ fn a_compression_beyond_the_validity_limit_is_continued_in_steps_and_a_sweep_rep
 }
 
 /// A `generate --packed` start at 0.12 whose soft-disk overlaps Morse–Witten cannot hold
-/// (seed 2 of 200 bubbles, `tests/generate.rs`): the hint names the route through 0.14.
+/// (seed 2 of 200 bubbles, `tests/generate.rs`): relax relaxes it wetter first (at 0.13),
+/// then at 0.12, says so, and writes that equilibrium.
 #[test]
-fn a_packed_start_beyond_the_validity_limit_is_reported_with_the_route_through_0_14() {
+fn a_packed_start_beyond_the_validity_limit_is_relaxed_wetter_first() {
     let dir = Scratch::new("relax-packed");
     let start = dir.path("packed.xyz");
     ok(&packed_args("200", "0.12", "2", s(&start)));
     let out = dir.path("relaxed.json");
     let log = ok(&["relax", s(&start), "--phi", "0.12", "-o", s(&out)]);
     assert!(
-        log.contains("NOT converged (Morse-Witten validity exceeded"),
+        log.contains(
+            "relax: converged (the input's own overlaps exceed the validity limit of eq. (10) \
+             at its φ = 0.12; relaxed at φ = 0.13 first); "
+        ),
         "{log}"
     );
-    assert!(
-        log.contains("--phi 0.14 --packed") && log.contains("--from 0.13 --to 0.12 --step 0.01"),
-        "{log}"
-    );
-    assert!(!log.contains("Compress in steps instead"), "{log}");
-    // It fails at the first force solve: the report says so instead of describing the
-    // unsolved start (no contacts, "max net force 0") as if it were the result.
-    assert!(
-        log.contains("no state at φ = 0.12 could be solved (400 overlap-separating steps"),
-        "{log}"
-    );
-    assert!(!log.contains("max net force"), "{log}");
-    // The start scaled to 0.12 is no state of the foam there: no file is written.
-    assert!(log.contains("no state file was written"), "{log}");
-    assert!(!out.exists());
+    let v = json(&out);
+    assert_eq!(v["converged"], true, "{log}");
+    assert!((v["phi"].as_f64().unwrap() - 0.12).abs() < 1e-12, "{log}");
 }
 
 #[test]

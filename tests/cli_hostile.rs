@@ -791,39 +791,69 @@ fn family6_a_step_that_reaches_no_state_has_an_empty_row_and_no_state_file() {
     );
 }
 
-/// A `relax` that solves no state at its φ (seed 2 of 200 packed bubbles at 0.12, whose
-/// overlaps eq. (10) cannot hold, as in `tests/cli.rs`) writes no state file, as a sweep
-/// writes none for such a step: a file already at -o (here the start itself) is untouched,
-/// and the exit code is 0, as for any relaxation that does not converge.
+/// A `relax` that solves no state at its φ (a 6 × 6 hexagonal lattice at Δφ = 0.045, past
+/// its validity limit Δφ ≈ 0.02937, as plain text: relaxed wetter first, its walk back stops
+/// at the limit) writes no state file, as a sweep writes none for such a step: a file
+/// already at -o is untouched, and the exit code is 0, as for any relaxation that does not
+/// converge.
 #[test]
 fn family6_a_relax_that_solves_no_state_writes_no_file() {
     let d = Scratch::new("relax-no-state");
-    let packed = d.path("packed.json");
-    exits(&packed_args("200", "0.12", "2", s(&packed)), 0, &[]);
-    let before = read(&packed);
-    for out in [d.path("relaxed.json"), d.path("relaxed.xyz")] {
+    let phi: f64 = 1.0 - std::f64::consts::PI / (2.0 * 3f64.sqrt()) - 0.045;
+    let a = (2.0 * std::f64::consts::PI / (3f64.sqrt() * (1.0 - phi))).sqrt();
+    let text: String = (0..36)
+        .map(|k| {
+            let (r, c) = ((k / 6) as f64, (k % 6) as f64);
+            let x = (c + 0.5 * (r % 2.0)) * a;
+            format!("{x} {} 1\n", r * a * 3f64.sqrt() / 2.0)
+        })
+        .collect();
+    let lattice = d.file("hexagonal.txt", &text);
+    let (lx, ly) = ((6.0 * a).to_string(), (3.0 * 3f64.sqrt() * a).to_string());
+    let phi_text = phi.to_string();
+    let relax = |out: &Path, needles: &[&str]| {
         exits(
-            &["relax", s(&packed), "--phi", "0.12", "-o", s(&out)],
+            &[
+                "relax",
+                s(&lattice),
+                "--box",
+                &lx,
+                &ly,
+                "--phi",
+                &phi_text,
+                "-o",
+                s(out),
+            ],
             0,
+            needles,
+        )
+    };
+    for out in [d.path("relaxed.json"), d.path("relaxed.xyz")] {
+        relax(
+            &out,
             &[
                 "NOT converged (Morse-Witten validity exceeded",
-                "no state at φ = 0.12 could be solved",
+                "relaxed at φ = ",
+                "could be solved",
                 "no state file was written",
+                "it has no Morse–Witten equilibrium there on this path",
             ],
         );
         assert!(!out.exists(), "{}", out.display());
     }
-    exits(
-        &["relax", s(&packed), "--phi", "0.12", "-o", s(&packed)],
-        0,
-        &["no state file was written", "is untouched"],
-    );
-    assert_eq!(read(&packed), before);
-    let names: Vec<_> = fs::read_dir(d.path("."))
+    let existing = d.file("existing.json", "{}");
+    relax(&existing, &["no state file was written", "is untouched"]);
+    assert_eq!(read(&existing), "{}");
+    let mut names: Vec<_> = fs::read_dir(d.path("."))
         .unwrap()
         .map(|e| e.unwrap().file_name())
         .collect();
-    assert_eq!(names.len(), 1, "no temporary file is left: {names:?}");
+    names.sort();
+    assert_eq!(
+        names,
+        ["existing.json", "hexagonal.txt"],
+        "no temporary file is left"
+    );
 }
 
 /// An ensemble whose members go past the validity limit: the empty rows are read back by
@@ -1055,48 +1085,4 @@ fn family9_max_iterations_0_does_no_iteration() {
             "{r:?}"
         );
     }
-}
-
-/// The commands a message suggests work when pasted: the route through φ = 0.14 that
-/// `relax` advises for a packed start beyond the validity limit (seed 2 of 200 bubbles at
-/// 0.12, as in `tests/cli.rs`) is run as printed, in the scratch directory.
-#[test]
-fn family9_the_suggested_route_through_0_14_runs_as_printed() {
-    let d = Scratch::new("pasted");
-    let packed = d.path("packed.xyz");
-    exits(&packed_args("200", "0.12", "2", s(&packed)), 0, &[]);
-    let log = exits(
-        &[
-            "relax",
-            s(&packed),
-            "--phi",
-            "0.12",
-            "-o",
-            s(&d.path("r.json")),
-        ],
-        0,
-        &["Make the foam at 0.14"],
-    );
-    let commands: Vec<&str> = log
-        .split('`')
-        .skip(1)
-        .step_by(2)
-        .filter(|c| c.starts_with("mwfoam "))
-        .collect();
-    assert_eq!(commands.len(), 3, "{log}");
-    assert!(
-        commands[0].contains("--n 200 --polydispersity 0.2 --seed 2"),
-        "{log}"
-    );
-    let dir = d.path("");
-    for c in commands {
-        let args: Vec<&str> = c.split_whitespace().skip(1).collect();
-        let o = Command::new(BIN)
-            .args(&args)
-            .current_dir(&dir)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{c}: {}", stderr(&o));
-    }
-    assert!(d.path("sweep/sweep.csv").is_file());
 }

@@ -184,3 +184,74 @@ fn past_the_hexagonal_limit_the_walk_reports_the_limit() {
     );
     assert!((foam.liquid_fraction() - out.phi).abs() < 1e-12);
 }
+
+/// A soft-disk packing at 0.12 whose overlaps eq. (10) cannot hold (seed 2 of 200 bubbles,
+/// `tests/generate.rs`) has no solvable state at its own φ, yet the foam has an equilibrium
+/// there: `relax_at` relaxes it wetter first (0.13, the first of φ0 + k PHI_STEP that has
+/// one), then walks back. Asked for 0.11 instead, the walk from the packing cannot take even
+/// its smallest first step, and goes the same way round.
+#[test]
+fn a_start_beyond_the_limit_at_its_own_phi_is_relaxed_wetter_first() {
+    use mwfoam::generate::soft_disk_packing_in;
+    let params = SolverParams::default();
+    let packing = soft_disk_packing_in(200, 0.2, 0.12, 1.0, 2).unwrap().foam;
+    let mut direct = packing.clone();
+    assert!(matches!(
+        relax(&mut direct, &params).stop,
+        StopReason::ValidityExceeded { .. }
+    ));
+    for (target, path) in [(0.12, vec![0.13, 0.12]), (0.11, vec![0.13, 0.12, 0.11])] {
+        let mut foam = packing.clone();
+        let out = relax_at(&mut foam, target, &params, &mut |_| Control::Continue).unwrap();
+        assert!(out.report.converged, "{target}: {}", out.report.stop);
+        assert_eq!(out.wet_start, Some(0.13), "{target}");
+        assert_eq!(out.path, path, "{target}");
+        assert_eq!(out.phi, target);
+        assert!((foam.liquid_fraction() - target).abs() < 1e-12);
+        let c = check(&foam);
+        assert!(
+            c.passes(&Tolerances::default()),
+            "{target}: {:?}",
+            c.failure(&Tolerances::default())
+        );
+        if target == 0.12 {
+            // The packing expanded to 0.13 and relaxed there, then compressed back to 0.12
+            // and relaxed: the same state, bit for bit.
+            let mut wet = packing.clone();
+            wet.set_liquid_fraction(0.13).unwrap();
+            assert!(relax(&mut wet, &params).converged);
+            wet.set_liquid_fraction(0.12).unwrap();
+            assert_eq!(out.report, relax(&mut wet, &params));
+            assert_eq!(wet.positions(), foam.positions());
+        }
+    }
+}
+
+/// A hexagonal lattice past its validity limit at its own φ (Δφ = 0.045 > 0.02937): the
+/// wetter start that has an equilibrium is Δφ = 0.025 (0.02 wetter; 0.01 wetter is still past
+/// the limit), and the walk back stops within the smallest step of the limit, with the foam
+/// holding the state it reports.
+#[test]
+fn a_lattice_past_the_limit_at_its_own_phi_is_reported_at_the_limit() {
+    use mwfoam::generate::hexagonal;
+    use mwfoam::reference::hexagonal_wet_limit;
+    let phi_c = hexagonal_wet_limit();
+    let params = SolverParams::default();
+    let phi0 = phi_c - 0.045;
+    let mut foam = hexagonal(6, 6, phi0).unwrap();
+    let out = relax_at(&mut foam, phi0, &params, &mut |_| Control::Continue).unwrap();
+    assert!(
+        matches!(out.report.stop, StopReason::ValidityExceeded { .. }),
+        "{}",
+        out.report.stop
+    );
+    let wet = ((phi0 + 2.0 * PHI_STEP) * 1e12).round() / 1e12;
+    assert_eq!(out.wet_start, Some(wet));
+    assert_eq!(out.path[0], wet);
+    assert!(
+        out.phi < phi_c - 0.029 && phi_c - out.phi < 0.02937 + 2.0 * mwfoam::solver::PHI_STEP_MIN,
+        "stopped at Δφ = {}",
+        phi_c - out.phi
+    );
+    assert!((foam.liquid_fraction() - out.phi).abs() < 1e-12);
+}

@@ -520,7 +520,8 @@ fn the_documented_packings_take_their_documented_soft_disk_steps() {
 /// equilibrium that passes conditions (A)–(D), re-checked independently; and drier foams are
 /// made from the packing at 0.14 in steps of 0.01. Straight from a packing at 0.12 this seed
 /// exceeds the validity limit of eq. (10) (a soft-disk overlap Morse–Witten cannot hold;
-/// 1 of 3 seeds at N = 200), which is why the help says to step down from 0.14.
+/// 1 of 3 seeds at N = 200), which is why `relax_at` then relaxes it wetter first
+/// (`tests/continuation.rs`).
 #[test]
 fn soft_disk_packing_relaxes_to_a_checked_equilibrium_at_its_phi() {
     let params = SolverParams::default();

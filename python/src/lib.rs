@@ -397,7 +397,9 @@ impl PyFoam {
     /// Relax the foam in place to the Morse–Witten equilibrium, as `mwfoam relax` does.
     ///
     /// phi: if given, the box and centres are first rescaled affinely to this liquid
-    /// fraction (radii fixed); scheme: "fire" (the default), "newton", "lbfgs" or "paper";
+    /// fraction (radii fixed), with `mwfoam relax`'s continuation where that one step exceeds
+    /// the validity limit of eq. (10) (steps of 0.01 in φ, and a start past the limit at its
+    /// own φ relaxed wetter first; `iterations` counts every relaxation made); scheme: "fire" (the default), "newton", "lbfgs" or "paper";
     /// tolerance: the largest net force allowed, in γ (default 1e-4, the paper's; the other
     /// equilibrium conditions are checked too); max_iterations: the iteration cap (default
     /// 200 000); fire_regions: FIRE in regions of about that many bubbles, as `mwfoam relax
@@ -429,9 +431,18 @@ impl PyFoam {
         let foam = &mut self.foam;
         let (report, raised) = run_watched(py, &stop, || {
             on_threads(threads, || match phi {
-                Some(phi) => study::Step::run(foam, phi, &params, &mut stop_when(&stop))
-                    .map(|step| step.report)
-                    .map_err(study_error),
+                // The report counts every relaxation of a continuation, as `mwfoam relax`'s.
+                Some(phi) => solver::relax_at(foam, phi, &params, &mut stop_when(&stop))
+                    .map(|walk| SolveReport {
+                        iterations: walk.iterations,
+                        force_work: walk.force_work,
+                        ..walk.report
+                    })
+                    .map_err(|e| {
+                        PyValueError::new_err(format!(
+                            "cannot set the liquid fraction to {phi}: {e}"
+                        ))
+                    }),
                 None => Ok(solver::relax_observed(foam, &params, &mut stop_when(&stop))),
             })
         });

@@ -14,6 +14,15 @@
 //! [`PHI_STEP_MIN`]) from the last equilibrium whenever a step exceeds the validity limit.
 //! Only when even the smallest step fails is the limit reported, with the contact named:
 //! the foam then has no Morse–Witten equilibrium on this path.
+//!
+//! A start can also exceed the limit at its own φ, with no step taken: a soft-disk packing
+//! (`generate --packed`) below φ ≈ 0.13 holds overlaps that no force of eq. (10) satisfies,
+//! while the same bubbles can have an equilibrium there (`tests/continuation.rs` finds one
+//! for such a packing). Where no equilibrium has been reached yet
+//! (the direct attempt at the start's own φ, or a walk that could not take even its smallest
+//! first step), the start is first relaxed wetter, at φ0 + k [`PHI_STEP`] for k = 1, 2, 4, …
+//! ([`WET_STEPS`]), affinely expanded as a sweep upwards would be, and the walk goes from the
+//! first of these that has an equilibrium to the target.
 
 use super::forces::ForceSolveWork;
 use super::{relax_observed, Control, Progress, SolveReport, SolverParams, StopReason};
@@ -27,6 +36,11 @@ pub const PHI_STEP: Real = 0.01;
 
 /// Smallest φ step before the validity limit is taken as the foam's own.
 pub const PHI_STEP_MIN: Real = 1.0 / 1024.0 * PHI_STEP;
+
+/// How many [`PHI_STEP`]s above its own φ a start that cannot be solved there is relaxed
+/// first, in the order tried (module docs): up to 0.32 wetter, where the overlaps of a
+/// packing at φ ≥ 0.1 are gone.
+pub const WET_STEPS: [Real; 6] = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0];
 
 /// The outcome of [`relax_at`].
 #[derive(Debug, Clone, PartialEq)]
@@ -45,6 +59,28 @@ pub struct PhiRelaxation {
     pub path: Vec<Real>,
     /// The liquid fraction of the state in the foam: the target unless the walk stopped early.
     pub phi: Real,
+    /// The wetter φ at which the start was relaxed first because it could not be solved at its
+    /// own (module docs); the first entry of `path`. `None` when the start was solvable.
+    pub wet_start: Option<Real>,
+}
+
+impl PhiRelaxation {
+    /// The outcome of the direct relaxation at `phi` alone (no walk, or none that helped).
+    fn direct(
+        report: SolveReport,
+        iterations: usize,
+        force_work: ForceSolveWork,
+        phi: Real,
+    ) -> Self {
+        Self {
+            report,
+            iterations,
+            force_work,
+            path: Vec::new(),
+            phi,
+            wet_start: None,
+        }
+    }
 }
 
 /// Relax `foam` at liquid fraction `phi`, continuing in φ where one affine step exceeds the
@@ -71,44 +107,79 @@ pub fn relax_at(
             phi: Some(at),
         })
     };
-    let report = relax_observed(foam, params, &mut |p| counted(p, 0, phi));
-    done += report.iterations;
-    let mut work = report.force_work;
-    if !matches!(report.stop, StopReason::ValidityExceeded { .. })
-        || (phi0 - phi).abs() <= PHI_STEP_MIN
-    {
-        return Ok(PhiRelaxation {
-            report,
-            iterations: done,
-            force_work: work,
-            path: Vec::new(),
-            phi,
-        });
+    let direct = relax_observed(foam, params, &mut |p| counted(p, 0, phi));
+    done += direct.iterations;
+    let mut work = direct.force_work;
+    if !matches!(direct.stop, StopReason::ValidityExceeded { .. }) {
+        return Ok(PhiRelaxation::direct(direct, done, work, phi));
     }
+    // One relaxation of the walk, counted with the others.
+    let mut attempt = |mut trial: Foam, at: Real, done: &mut usize, work: &mut ForceSolveWork| {
+        let report = relax_observed(&mut trial, params, &mut |p| counted(p, *done, at));
+        *done += report.iterations;
+        *work += &report.force_work;
+        (trial, report)
+    };
+    let exceeded = |r: &SolveReport| matches!(r.stop, StopReason::ValidityExceeded { .. });
+    let on_grid = |phi: Real| (phi * 1e12).round() / 1e12;
     // The walk: `good` is the last equilibrium (the start, before the first step).
-    let mut good = start;
+    let mut good = start.clone();
     let mut good_phi = phi0;
     // A first step to the target itself would repeat the direct attempt that just failed.
     let mut step = PHI_STEP.min(0.5 * (phi - phi0).abs());
     let mut path = Vec::new();
+    let mut wet_start = None;
+    // The direct attempt was at the start's own φ: the start itself is what cannot be
+    // solved, so the walk begins wetter.
+    let mut unsolvable_start = (phi0 - phi).abs() <= PHI_STEP_MIN;
     loop {
-        let towards = (phi - good_phi).signum();
-        let next = if (phi - good_phi).abs() <= step {
-            phi
+        let (next, trial, report) = if unsolvable_start {
+            unsolvable_start = false;
+            let mut found = None;
+            for k in WET_STEPS {
+                let wet = on_grid(phi0 + k * PHI_STEP);
+                let mut trial = start.clone();
+                if trial.set_liquid_fraction(wet).is_err() {
+                    break;
+                }
+                let (trial, report) = attempt(trial, wet, &mut done, &mut work);
+                if !exceeded(&report) {
+                    found = Some((wet, trial, report));
+                    break;
+                }
+            }
+            let Some(found) = found else {
+                // No wetter φ has an equilibrium either: the foam holds the direct attempt
+                // at the target, which is reported.
+                return Ok(PhiRelaxation::direct(direct, done, work, phi));
+            };
+            wet_start = Some(found.0);
+            // The walk down from there starts with full steps.
+            step = PHI_STEP;
+            found
         } else {
-            // On a grid of 1e-12, so that the path prints as the sweep's φ do.
-            ((good_phi + towards * step) * 1e12).round() / 1e12
+            let towards = (phi - good_phi).signum();
+            let next = if (phi - good_phi).abs() <= step {
+                phi
+            } else {
+                // On a grid of 1e-12, so that the path prints as the sweep's φ do.
+                on_grid(good_phi + towards * step)
+            };
+            let mut trial = good.clone();
+            trial.set_liquid_fraction(next)?;
+            let (trial, report) = attempt(trial, next, &mut done, &mut work);
+            if exceeded(&report) && step > PHI_STEP_MIN {
+                step *= 0.5;
+                continue;
+            }
+            if exceeded(&report) && path.is_empty() && wet_start.is_none() {
+                // Not even the smallest step from the start has an equilibrium: the start is
+                // beyond the limit at its own φ.
+                unsolvable_start = true;
+                continue;
+            }
+            (next, trial, report)
         };
-        let mut trial = good.clone();
-        trial.set_liquid_fraction(next)?;
-        let report = relax_observed(&mut trial, params, &mut |p| counted(p, done, next));
-        done += report.iterations;
-        work += &report.force_work;
-        let exceeded = matches!(report.stop, StopReason::ValidityExceeded { .. });
-        if exceeded && step > PHI_STEP_MIN {
-            step *= 0.5;
-            continue;
-        }
         path.push(next);
         let finished = next == phi || !report.converged;
         *foam = trial;
@@ -119,6 +190,7 @@ pub fn relax_at(
                 force_work: work,
                 path,
                 phi: next,
+                wet_start,
             });
         }
         good = foam.clone();

@@ -22,7 +22,7 @@ mod newton;
 mod paper;
 mod regions;
 
-pub use continuation::{relax_at, PhiRelaxation, PHI_STEP, PHI_STEP_MIN};
+pub use continuation::{relax_at, PhiRelaxation, PHI_STEP, PHI_STEP_MIN, WET_STEPS};
 
 use crate::equilibrium::{EquilibriumCheck, Tolerances};
 use crate::foam::Foam;

@@ -393,8 +393,9 @@ V = Σ ½ (1 − d/(R_i + R_j))² is minimised by FIRE until the largest net for
 The disks overlap, so this is not yet a foam in equilibrium: `mwfoam relax start.xyz --phi φ`
 makes one, far faster than a sweep down from 0.17 through the jamming point (a 10⁴-bubble
 foam at 0.14: 11 088 soft-disk steps and 5903 FIRE steps, BENCHMARKS.md \"What to expect\").
-Use it down to φ = 0.13; for drier foams relax the packing at 0.14 and sweep down from there
-(from a packing at 0.12 a soft-disk overlap can exceed the Morse–Witten validity limit).
+Below φ ≈ 0.13 a soft-disk overlap can exceed the Morse–Witten validity limit at the packing's
+own φ; `relax` then relaxes the packing wetter first (at φ + 0.01, or + 0.02, + 0.04, …: the
+first that has an equilibrium) and steps back down to φ, and says so.
 Reports the soft-disk steps, contacts, rattlers and largest overlap on stderr and in the XYZ
 comment (soft_disk_fire_steps, soft_disk_max_force, soft_disk_contacts, soft_disk_rattlers,
 soft_disk_max_overlap, soft_disk_complete). Large packings take minutes to hours (10⁵
@@ -435,7 +436,7 @@ pub struct GenerateArgs {
     #[arg(long, value_name = "P", value_parser = polydispersity)]
     pub polydispersity: f64,
     /// Target liquid fraction φ = 1 − Σπr²/(Lx Ly), in (0, 1); ≳ 0.17 for an unjammed start,
-    /// down to 0.13 with --packed. Not with --jammed (the jamming point sets φ).
+    /// below that with --packed. Not with --jammed (the jamming point sets φ).
     #[arg(long, value_name = "PHI", value_parser = liquid_fraction, required_unless_present = "jammed", conflicts_with = "jammed")]
     pub phi: Option<f64>,
     /// Random seed (the configuration is a deterministic function of it).
@@ -449,7 +450,7 @@ pub struct GenerateArgs {
     #[arg(long)]
     pub jammed: bool,
     /// Produce a soft-disk packing at --phi instead of an overlap-free foam: the start for a
-    /// jammed foam at φ down to 0.13 (relax it at the same φ), without sweeping down from 0.17.
+    /// jammed foam at φ (relax it at the same φ), without sweeping down from 0.17.
     #[arg(long, requires = "phi", conflicts_with = "jammed")]
     pub packed: bool,
     /// With --packed: stop the soft-disk minimisation after this wall time (`90`, `30m`,
@@ -486,8 +487,10 @@ contacts (they read its centres and radii).
 A φ far below the input's is reached by continuation when one affine step would exceed the
 validity limit of eq. (10): the input is compressed in steps of 0.01 (halved down to 1e-5
 where a step exceeds the limit), each relaxed to the tolerance, as `sweep --step 0.01` would;
-the path is printed. Only a foam that exceeds the limit at the smallest step is reported as
-past it, naming the contact.
+the path is printed. An input that exceeds the limit at its own φ (a `generate --packed`
+start below φ ≈ 0.13 can) is first relaxed wetter, at its φ + 0.01 (or + 0.02, + 0.04, … up to
++ 0.32: the first that has an equilibrium), and walked back from there. Only a foam that
+exceeds the limit at the smallest step is reported as past it, naming the contact.
 
 Not converging is a result, not an error: the file says why (reason), and the exit code is 0.
 When no state at φ can be solved at all (the first force solve fails even after the

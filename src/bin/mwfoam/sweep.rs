@@ -92,6 +92,7 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
     let stop = Stop::install(a.stop.max_walltime)?;
     let pool = thread_pool(a.solve.threads)?;
     let Input { mut foam, seed } = read_input(&a.input)?;
+    let phi0 = foam.liquid_fraction();
     let params = solver_params(&a.solve);
     let mut watch = Watch::new(Some("relax".into()), Some(&stop), &params);
     let walk = pool
@@ -124,18 +125,34 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
             io::write_state(&a.output, &rec)?;
         }
     }
-    // The φ passed through on the way (a walk of one relaxation stopped at its first step).
-    let via = if walk.path.len() > 1 {
-        let steps: Vec<String> = walk.path[..walk.path.len() - 1]
-            .iter()
-            .map(|p| p.to_string())
-            .collect();
-        format!(
+    // The φ passed through on the way (a walk of one relaxation stopped at its first step),
+    // and the wetter φ an input beyond the validity limit at its own was relaxed at first.
+    let through = |steps: &[f64]| -> String {
+        let steps: Vec<String> = steps.iter().map(|p| p.to_string()).collect();
+        steps.join(", ")
+    };
+    let before_last = &walk.path[..walk.path.len().saturating_sub(1)];
+    let via = match walk.wet_start {
+        Some(wet) => {
+            let then = if before_last.len() > 1 {
+                format!(
+                    ", then continued through φ = {}",
+                    through(&before_last[1..])
+                )
+            } else {
+                String::new()
+            };
+            format!(
+                " (the input's own overlaps exceed the validity limit of eq. (10) at its φ = \
+                 {}; relaxed at φ = {wet} first{then})",
+                crate::util::round_text(phi0)
+            )
+        }
+        None if !before_last.is_empty() => format!(
             " (one affine step exceeded the validity limit; continued through φ = {})",
-            steps.join(", ")
-        )
-    } else {
-        String::new()
+            through(before_last)
+        ),
+        None => String::new(),
     };
     if r.stop == StopReason::Interrupted && r.kept_start {
         let cause = stop.cause().expect("only a stop interrupts");
@@ -206,39 +223,26 @@ pub fn run_relax(a: &RelaxArgs) -> Result<(), CliError> {
         );
     }
     if matches!(r.stop, StopReason::ValidityExceeded { .. }) {
-        if !walk.path.is_empty() {
+        if walk.path.is_empty() {
+            log!(
+                "relax: the input exceeds the validity limit of eq. (10) at its own φ = {} and \
+                 expanded to every φ up to {} tried: no equilibrium to continue from",
+                crate::util::round_text(phi0),
+                crate::util::round_text(
+                    phi0 + solver::WET_STEPS[solver::WET_STEPS.len() - 1] * solver::PHI_STEP
+                )
+            );
+        } else {
             log!(
                 "relax: compressed in steps down to {:e} in φ, the foam still exceeds the \
                  validity limit at φ = {}: it has no Morse–Witten equilibrium there on this path",
                 solver::PHI_STEP_MIN,
                 walk.phi
             );
-        } else if a.phi <= PACKED_HINT_PHI - 0.01 + 1e-9 {
-            // The generate command for a foam like this one: its size, its polydispersity
-            // and, when the input records it, its seed.
-            let seed = seed.map_or(String::new(), |s| format!(" --seed {s}"));
-            log!(
-                "relax: the start's own overlaps at φ = {} are beyond what eq. (10) allows (as \
-                 for some `generate --packed` starts below φ = 0.13). Make the foam at \
-                 {PACKED_HINT_PHI} and step down: `mwfoam generate --n {} --polydispersity {}{seed} \
-                 --phi {PACKED_HINT_PHI} --packed -o start.xyz`, `mwfoam relax start.xyz --phi \
-                 {PACKED_HINT_PHI} -o s.json`, `mwfoam sweep s.json --from {:.2} --to {} --step \
-                 0.01 -o sweep`",
-                a.phi,
-                foam.len(),
-                crate::util::round_text((foam.bubbles().polydispersity_cv() * 1e4).round() / 1e4),
-                PACKED_HINT_PHI - 0.01,
-                a.phi
-            );
         }
     }
     Ok(())
 }
-
-/// A relaxation at 0.01 or more below this φ that fails the validity limit without such a
-/// compression gets a hint to make the foam here and sweep down: `generate --packed` starts
-/// relax at 0.14 and 0.13 but can exceed the limit at 0.12 (`tests/generate.rs`).
-const PACKED_HINT_PHI: f64 = 0.14;
 
 /// The messages of `mwfoam sweep`: the start (and where it resumes), a progress line of a
 /// long step every 15 s, a line per finished step.
