@@ -347,7 +347,9 @@ fn a_compression_beyond_the_validity_limit_is_continued_in_steps_and_a_sweep_rep
 
 /// A `generate --packed` start at 0.12 whose soft-disk overlaps Morse–Witten cannot hold
 /// (seed 2 of 200 bubbles, `tests/generate.rs`): relax relaxes it wetter first (at 0.13),
-/// then at 0.12, says so, and writes that equilibrium.
+/// then at 0.12, says so, and writes that equilibrium. A sweep from the same packing walks
+/// its first step, which has no equilibrium behind it, the same way, so it writes the state
+/// `relax` writes, and goes on from it.
 #[test]
 fn a_packed_start_beyond_the_validity_limit_is_relaxed_wetter_first() {
     let dir = Scratch::new("relax-packed");
@@ -362,9 +364,31 @@ fn a_packed_start_beyond_the_validity_limit_is_relaxed_wetter_first() {
         ),
         "{log}"
     );
-    let v = json(&out);
-    assert_eq!(v["converged"], true, "{log}");
-    assert!((v["phi"].as_f64().unwrap() - 0.12).abs() < 1e-12, "{log}");
+    let mut relaxed = json(&out);
+    assert_eq!(relaxed["converged"], true, "{log}");
+    assert!(
+        (relaxed["phi"].as_f64().unwrap() - 0.12).abs() < 1e-12,
+        "{log}"
+    );
+
+    let sweep = dir.path("sweep");
+    let log = ok(&[
+        "sweep",
+        s(&start),
+        "--from",
+        "0.12",
+        "--to",
+        "0.11",
+        "--step",
+        "0.01",
+        "-o",
+        s(&sweep),
+    ]);
+    assert!(log.contains("2 of 2 steps converged"), "{log}");
+    let mut first = json(&sweep.join("state_0.1200.json"));
+    relaxed.as_object_mut().unwrap().remove("command");
+    first.as_object_mut().unwrap().remove("command");
+    assert_eq!(relaxed, first);
 }
 
 #[test]

@@ -247,7 +247,7 @@ pub fn hexagonal_steps(
         if let Some(cause) = stop.cause() {
             return Err(StudyError::Stopped(cause));
         }
-        let step = Step::run(&mut foam, phi_c - dphi, &spec.params, &mut |p| {
+        let step = Step::run(&mut foam, phi_c - dphi, &spec.params, false, &mut |p| {
             observer.iteration(dphi, p);
             if stop.cause().is_some() {
                 Control::Stop

@@ -71,29 +71,50 @@ pub struct Reached {
 impl Step {
     /// Set φ (affine rescaling at fixed radii), relax with `observe` seeing every iteration
     /// (its [`Control::Stop`] interrupts the relaxation), measure the state reached.
+    /// `continued`: through [`solver::relax_at`] instead of one relaxation, so that where one
+    /// affine step to φ exceeds the validity limit the foam is walked there in steps of φ,
+    /// and a foam past the limit at its own φ is relaxed wetter first; the report then counts
+    /// every relaxation made, and a walk that stops before φ (not converged on the way)
+    /// reaches no state of this φ.
     pub fn run(
         foam: &mut Foam,
         phi: f64,
         params: &SolverParams,
+        continued: bool,
         observe: &mut dyn FnMut(&Progress) -> Control,
     ) -> Result<Self, StudyError> {
         let t = Instant::now();
-        foam.set_liquid_fraction(phi).map_err(|e| {
-            StudyError::Invalid(format!("cannot set the liquid fraction to {phi}: {e}"))
-        })?;
-        let report = solver::relax_observed(foam, params, observe);
+        let invalid =
+            |e| StudyError::Invalid(format!("cannot set the liquid fraction to {phi}: {e}"));
+        if !continued {
+            foam.set_liquid_fraction(phi).map_err(invalid)?;
+            let report = solver::relax_observed(foam, params, observe);
+            return Ok(Self::measured(foam, phi, report, true, t));
+        }
+        let walk = solver::relax_at(foam, phi, params, observe).map_err(invalid)?;
+        let report = SolveReport {
+            iterations: walk.iterations,
+            force_work: walk.force_work,
+            ..walk.report
+        };
+        Ok(Self::measured(foam, phi, report, walk.phi == phi, t))
+    }
+
+    /// The step of a relaxation at `phi` that left `foam` (at `phi` where `at_phi`) with
+    /// `report`, started at `t`.
+    fn measured(foam: &Foam, phi: f64, report: SolveReport, at_phi: bool, t: Instant) -> Self {
         let wall_s = t.elapsed().as_secs_f64();
-        let reached = (!report.kept_start).then(|| Reached {
+        let reached = (at_phi && !report.kept_start).then(|| Reached {
             energy: analysis::energy_per_bubble(foam),
             coord: analysis::coordination(foam),
         });
-        Ok(Self {
+        Self {
             phi,
             reached,
             n_bubbles: foam.len(),
             report,
             wall_s,
-        })
+        }
     }
 
     /// The step's row of `sweep.csv`.

@@ -74,6 +74,11 @@ pub struct StepOutput<'a> {
     /// Checked before every step and during it: when it fires, no new step starts and the
     /// step in progress is abandoned (not written: a resumed sweep redoes it).
     pub stop: Option<&'a Stop>,
+    /// The foam is not known to be an equilibrium (a sweep's own start, not a state it reached
+    /// before): until a step reaches a state, steps run `continued` ([`Step::run`]), so
+    /// that a start past the validity limit at the first φ is walked there as `relax` walks
+    /// it. Every later step is one relaxation from the state before, as a sweep's are.
+    pub continue_from_start: bool,
 }
 
 /// Relax `foam` at every φ of `phis` in turn: each step starts from the last state reached.
@@ -102,6 +107,7 @@ pub fn sweep_steps(
     }
     let stopped = || out.stop.and_then(Stop::cause);
     let mut steps = Vec::with_capacity(phis.len());
+    let mut from_start = out.continue_from_start;
     for &phi in phis {
         if let Some(cause) = stopped() {
             return Err(StudyError::Stopped(cause));
@@ -109,14 +115,16 @@ pub fn sweep_steps(
         // A step that reaches no state leaves nothing of its φ: the sweep goes on from the
         // state it started from.
         let before = foam.clone();
-        let step = Step::run(foam, phi, params, &mut |p| {
+        let mut observe = |p: &Progress| {
             observer.iteration(phi, p);
             if stopped().is_some() {
                 Control::Stop
             } else {
                 Control::Continue
             }
-        })?;
+        };
+        let step = Step::run(foam, phi, params, from_start, &mut observe)?;
+        from_start &= step.reached.is_none();
         if step.report.stop == StopReason::Interrupted {
             let cause = stopped().expect("only a stop interrupts");
             return Err(StudyError::Stopped(cause));
@@ -535,6 +543,7 @@ pub fn run_sweep(
         seed,
         command,
         stop: Some(stop),
+        continue_from_start: resume.last_state.is_none(),
     };
     let t = Instant::now();
     let mut steps = Vec::new();

@@ -534,7 +534,10 @@ pub struct RelaxArgs {
 Sweep the liquid fraction from --from to --to in steps of --step (either direction; default
 0.18 → 0.12 by 0.001, the paper's protocol): at each step the box and centres are rescaled
 affinely to the new φ, keeping the contacts and forces of the previous equilibrium, and the
-foam is relaxed again.
+foam is relaxed again. Until a step has reached a state, the input is no equilibrium to start
+from, so those steps are relaxed as `relax` relaxes: in steps of 0.01 in φ where one affine
+step exceeds the validity limit, and an input past the limit at its own φ (a `generate
+--packed` start below φ ≈ 0.13 can be) wetter first; the row counts every relaxation made.
 
 Writes into DIR (created if needed), each file atomically:
   sweep.csv            one row per step: phi, converged, iterations, max_net_force,
