@@ -38,8 +38,8 @@ pub const PHI_STEP: Real = 0.01;
 pub const PHI_STEP_MIN: Real = 1.0 / 1024.0 * PHI_STEP;
 
 /// How many [`PHI_STEP`]s above its own φ a start that cannot be solved there is relaxed
-/// first, in the order tried (module docs): up to 0.32 wetter, where the overlaps of a
-/// packing at φ ≥ 0.1 are gone.
+/// first, in the order tried (module docs): up to 0.32 wetter. From φ0 = 0.1 that moves the
+/// centres 1.25 times farther apart, far more than the few-per-cent overlaps of a packing.
 pub const WET_STEPS: [Real; 6] = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0];
 
 /// The outcome of [`relax_at`].
