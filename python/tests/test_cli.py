@@ -45,26 +45,29 @@ def test_a_relaxation_writes_the_state_the_cli_writes(tmp_path, cli, scheme):
     assert again_py == again_cli
 
 
-
-@pytest.mark.parametrize("start", [
+@pytest.mark.parametrize("start, route", [
     # one affine step from 0.25 to 0.12 exceeds the validity limit: steps of 0.01 in φ
-    ["--n", 60, "--polydispersity", 0.2, "--phi", 0.25, "--seed", 1],
+    (["--n", 60, "--polydispersity", 0.2, "--phi", 0.25, "--seed", 1],
+     "one affine step exceeded the validity limit; continued through φ = 0.24"),
     # a packing past the limit at its own φ (tests/cli.rs): relaxed at 0.13 first
-    ["--n", 200, "--polydispersity", 0.2, "--phi", 0.12, "--packed", "--seed", 2],
+    (["--n", 200, "--polydispersity", 0.2, "--phi", 0.12, "--packed", "--seed", 2],
+     "relaxed at φ = 0.13 first"),
 ])
-def test_a_relaxation_by_continuation_writes_the_state_the_cli_writes(tmp_path, cli, start):
+def test_a_relaxation_by_continuation_writes_the_state_the_cli_writes(tmp_path, cli, start,
+                                                                      route):
     cli("generate", *start, "-o", "start.json", cwd=tmp_path)
     log = cli("relax", "start.json", "--phi", 0.12, "-o", "cli.json", cwd=tmp_path).stderr
-    assert "continued through" in log or "first" in log, log
-    result = mwfoam.read(tmp_path / "start.json")
-    relaxed = result.relax(phi=0.12)
-    result.write(tmp_path / "py.json")
+    assert route in log, log
+    foam = mwfoam.read(tmp_path / "start.json")
+    relaxed = foam.relax(phi=0.12)
+    foam.write(tmp_path / "py.json")
     from_cli = json.loads((tmp_path / "cli.json").read_text())
     from_py = json.loads((tmp_path / "py.json").read_text())
     from_cli.pop("command"), from_py.pop("command")
     assert from_py == from_cli
     assert relaxed.converged and relaxed.phi == pytest.approx(0.12, abs=1e-12)
     assert relaxed.iterations == from_cli["iterations"]
+
 
 def test_fire_regions_are_the_cli_s_fire_regions(tmp_path, cli):
     cli("generate", "--n", 80, "--polydispersity", 0.2, "--phi", 0.2, "--seed", 3,
