@@ -792,38 +792,21 @@ fn family6_a_step_that_reaches_no_state_has_an_empty_row_and_no_state_file() {
 }
 
 /// A `relax` that solves no state at its φ (a 6 × 6 hexagonal lattice at Δφ = 0.045, past
-/// its validity limit Δφ ≈ 0.02937, as plain text: relaxed wetter first, its walk back stops
-/// at the limit) writes no state file, as a sweep writes none for such a step: a file
-/// already at -o is untouched, and the exit code is 0, as for any relaxation that does not
-/// converge.
+/// its validity limit Δφ ≈ 0.02937, written by the library as an XYZ start: relaxed wetter
+/// first, its walk back stops at the limit) writes no state file, as a sweep writes none for
+/// such a step: a file already at -o is untouched, and the exit code is 0, as for any
+/// relaxation that does not converge.
 #[test]
 fn family6_a_relax_that_solves_no_state_writes_no_file() {
     let d = Scratch::new("relax-no-state");
-    let phi: f64 = 1.0 - std::f64::consts::PI / (2.0 * 3f64.sqrt()) - 0.045;
-    let a = (2.0 * std::f64::consts::PI / (3f64.sqrt() * (1.0 - phi))).sqrt();
-    let text: String = (0..36)
-        .map(|k| {
-            let (r, c) = ((k / 6) as f64, (k % 6) as f64);
-            let x = (c + 0.5 * (r % 2.0)) * a;
-            format!("{x} {} 1\n", r * a * 3f64.sqrt() / 2.0)
-        })
-        .collect();
-    let lattice = d.file("hexagonal.txt", &text);
-    let (lx, ly) = ((6.0 * a).to_string(), (3.0 * 3f64.sqrt() * a).to_string());
+    let phi = mwfoam::reference::hexagonal_wet_limit() - 0.045;
+    let lattice = d.path("hexagonal.xyz");
+    let foam = mwfoam::generate::hexagonal(6, 6, phi).unwrap();
+    mwfoam::io::write_state_xyz(&lattice, &foam, None, &[]).unwrap();
     let phi_text = phi.to_string();
     let relax = |out: &Path, needles: &[&str]| {
         exits(
-            &[
-                "relax",
-                s(&lattice),
-                "--box",
-                &lx,
-                &ly,
-                "--phi",
-                &phi_text,
-                "-o",
-                s(out),
-            ],
+            &["relax", s(&lattice), "--phi", &phi_text, "-o", s(out)],
             0,
             needles,
         )
@@ -851,7 +834,7 @@ fn family6_a_relax_that_solves_no_state_writes_no_file() {
     names.sort();
     assert_eq!(
         names,
-        ["existing.json", "hexagonal.txt"],
+        ["existing.json", "hexagonal.xyz"],
         "no temporary file is left"
     );
 }
