@@ -34,7 +34,9 @@
 //!
 //! Past one relaxation, [`study`] runs sweeps of φ ([`run_sweep`]) and ensembles
 //! ([`run_ensemble`]) into directories, resumably, and analyses them; [`reference`](mod@reference) holds
-//! the paper's numbers and the analytic hexagonal foam to compare with.
+//! the paper's numbers and the analytic hexagonal foam to compare with. The 3D laws of the
+//! paper's section 6 are pure functions in [`morse_witten_3d`], with the fcc and bcc foams
+//! solved from them in [`reference_3d`]; the engine relaxes 2D foams only.
 
 #![warn(missing_docs)]
 
@@ -49,7 +51,9 @@ pub mod io;
 pub mod jamming;
 pub mod math;
 pub mod morse_witten;
+pub mod morse_witten_3d;
 pub mod reference;
+pub mod reference_3d;
 pub mod render;
 pub mod solver;
 pub mod space;

@@ -7,3 +7,5 @@ pub type Real = f64;
 pub type Vec2 = glam::DVec2;
 /// An integer 2D vector: periodic image shifts.
 pub type IVec2 = glam::IVec2;
+/// A 3D vector (glam's `DVec3`).
+pub type Vec3 = glam::DVec3;
