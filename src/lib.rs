@@ -60,6 +60,7 @@ pub mod space;
 pub mod study;
 mod team;
 pub mod two_bubble;
+pub mod two_bubble_3d;
 
 pub use analysis::{coordination, energy_per_bubble, Coordination};
 pub use foam::{Foam, FoamError};

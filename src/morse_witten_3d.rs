@@ -30,6 +30,13 @@ pub fn green_between(u: Vec3, v: Vec3) -> Real {
     green_from(u.dot(v).clamp(-1.0, 1.0), 0.25 * (u - v).length_squared())
 }
 
+/// G of the angle θ itself (radians, in [0, π]), with sin²(θ/2) taken directly: the form
+/// for profiles drawn near the contact, where 1 − cos θ would lose the log's digits.
+pub fn green_of_angle(theta: Real) -> Real {
+    let half_sin = (0.5 * theta).sin();
+    green_from(theta.cos(), half_sin * half_sin)
+}
+
 fn green_from(c: Real, sin_half_squared: Real) -> Real {
     -(0.5 + 4.0 / 3.0 * c + c * sin_half_squared.ln()) / (4.0 * PI)
 }
