@@ -9,3 +9,5 @@ pub type Vec2 = glam::DVec2;
 pub type IVec2 = glam::IVec2;
 /// A 3D vector (glam's `DVec3`).
 pub type Vec3 = glam::DVec3;
+/// A 3×3 matrix (glam's `DMat3`): stress tensors in 3D.
+pub type Mat3 = glam::DMat3;

@@ -14,7 +14,7 @@
 //! divided by R_i (a relative deformation); here they are lengths, and the log's sign is the
 //! one that has solutions (docs/physics-3d.md, "Conventions").
 
-use crate::math::{Real, Vec3};
+use crate::math::{Mat3, Real, Vec3};
 use std::f64::consts::PI;
 
 /// G(θ) of eq. (22) from c = cos θ, for θ ≠ 0 (at θ = 0 it diverges as −ln(θ²)/4π; a
@@ -111,6 +111,16 @@ pub fn energy_per_bubble(excess_energy: Real) -> Real {
     excess_energy / (4.0 * PI)
 }
 
+/// The virial stress of contacts in a volume V: σ = (1/V) Σ_c F_c (d_c ⊗ d_c)/|d_c|, each
+/// contact given as (the vector between the two centres, its force F ≥ 0, repulsive). The
+/// osmotic pressure is tr σ / 3 = Σ_c F_c |d_c| / 3V.
+pub fn virial_stress(contacts: impl IntoIterator<Item = (Vec3, Real)>, volume: Real) -> Mat3 {
+    let sum = contacts.into_iter().fold(Mat3::ZERO, |acc, (d, f)| {
+        acc + Mat3::from_cols(d * d.x, d * d.y, d * d.z) * (f / d.length())
+    });
+    sum * (1.0 / volume)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -192,6 +202,17 @@ mod tests {
         let exact =
             -(0.5 + 4.0 / 3.0 * (1e-7 as Real).atan().cos() + (0.25e-14 as Real).ln()) / (4.0 * PI);
         assert!((green_between(Vec3::Z, v) / exact - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn delta_r_superposes_eq21_over_the_contacts() {
+        let (u, v) = (Vec3::Z, Vec3::new(0.6, 0.0, 0.8));
+        let d = Vec3::new(0.0, 0.6, -0.8);
+        let two = delta_r(d, [(u, 0.3), (v, 0.1)]);
+        assert!((two + 0.3 * green(d.dot(u)) + 0.1 * green(d.dot(v))).abs() < 1e-15);
+        // Pressed at both poles the bubble bulges at the equator: G(90°) < 0.
+        let equator = delta_r(Vec3::X, [(Vec3::Z, 0.2), (-Vec3::Z, 0.2)]);
+        assert!((equator - 0.4 / (8.0 * PI)).abs() < 1e-15 && equator > 0.0);
     }
 
     #[test]

@@ -17,8 +17,10 @@
 //! assert!((state.force / row.force - 1.0).abs() < 1e-4);
 //! ```
 
-use crate::math::{Real, Vec3};
-use crate::morse_witten_3d::{contact_energy, green_between, self_deformation};
+use crate::math::{Mat3, Real, Vec3};
+use crate::morse_witten_3d::{
+    contact_energy, energy_per_bubble, green_between, self_deformation, virial_stress,
+};
 use std::f64::consts::PI;
 
 /// A cubic lattice of equal bubbles.
@@ -141,14 +143,26 @@ impl CubicLattice {
         }
         let force = 0.5 * (lo + hi);
         let z = self.contact_directions().len() as Real;
-        let packing = 1.0 - self.wet_limit() + dphi;
-        let distance = 2.0 * (1.0 - x);
+        let sigma = self.stress(dphi, x, force);
         Some(LatticeState {
             x,
             force,
-            pressure: z * force * distance * packing / (6.0 * 4.0 * PI / 3.0),
-            energy: z * contact_energy(force, x) / (4.0 * PI),
+            pressure: (sigma.x_axis.x + sigma.y_axis.y + sigma.z_axis.z) / 3.0,
+            energy: energy_per_bubble(z * contact_energy(force, x)),
         })
+    }
+
+    /// The virial stress of the lattice at indentation x and force f: one bubble's share of
+    /// its contacts (half of each, centres 2(1 − x) apart) over its share of the box,
+    /// V_b/(1 − φ) with V_b = 4π/3.
+    pub fn stress(self, dphi: Real, x: Real, force: Real) -> Mat3 {
+        let packing = 1.0 - self.wet_limit() + dphi;
+        let distance = 2.0 * (1.0 - x);
+        let contacts = self
+            .contact_directions()
+            .into_iter()
+            .map(|u| (u * distance, 0.5 * force));
+        virial_stress(contacts, 4.0 * PI / 3.0 / packing)
     }
 }
 
@@ -269,6 +283,25 @@ mod tests {
             let limit = lattice.validity_limit();
             assert!(lattice.solve(0.999 * limit).is_some());
             assert!(lattice.solve(1.001 * limit).is_none());
+        }
+    }
+
+    #[test]
+    fn the_lattice_stress_is_isotropic_with_the_virial_pressure() {
+        // Cubic symmetry makes σ = Π 1; Π = Z f d (1 − φ) / (6 V_b).
+        for lattice in [CubicLattice::Fcc, CubicLattice::Bcc] {
+            let dphi = 0.01;
+            let s = lattice.solve(dphi).unwrap();
+            let sigma = lattice.stress(dphi, s.x, s.force);
+            let z = lattice.contact_directions().len() as Real;
+            let packing = 1.0 - lattice.wet_limit() + dphi;
+            let pressure = z * s.force * 2.0 * (1.0 - s.x) * packing / (6.0 * 4.0 * PI / 3.0);
+            let off = (sigma - Mat3::from_diagonal(Vec3::splat(pressure))).abs();
+            assert!(
+                off.to_cols_array().iter().all(|e| *e < 1e-15 * pressure),
+                "{sigma:?}"
+            );
+            assert!((s.pressure / pressure - 1.0).abs() < 1e-14);
         }
     }
 
