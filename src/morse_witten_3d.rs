@@ -10,9 +10,10 @@
 //! - eq. (25): x_ij = eq. (23) + Σ_{k≠j} F_ik G(Δθ_jk);
 //! - excess energy: ΔE_i = Σ_j [F_ij x_ij / 2 − F_ij² / 16π], ε = ΔE_i / 4π.
 //!
-//! The paper prints eqs. (23)–(25) with the log term's sign of the outward convention and
-//! divided by R_i (a relative deformation); here they are lengths, and the log's sign is the
-//! one that has solutions (docs/physics-3d.md, "Conventions").
+//! The paper prints eqs. (23)–(25) divided by R_i (a relative deformation) and with the
+//! contact's own term in the sign of the outward convention; here they are lengths, and that
+//! term has the sign with which the equations have solutions (docs/physics-3d.md,
+//! "Conventions").
 
 use crate::math::{Mat3, Real, Vec3};
 use std::f64::consts::PI;
