@@ -33,8 +33,9 @@ use std::f64::consts::PI;
 /// Midpoint nodes of the volume and centroid quadratures.
 pub const QUADRATURE_NODES: usize = 200_000;
 
-/// The largest polar angle searched for the front of a body: s = ρ sin θ grows with θ up
-/// to here for every force the test uses (f ≤ 0.5, R ≥ 0.5).
+/// The largest polar angle searched for the front of a body. s = ρ sin θ grows with θ up
+/// to here for the forces and radii of Reference 5 (f ≤ 0.5, R from 0.8 to 1.2);
+/// [`geometric_two_bubbles`] checks it for each profile.
 pub const FRONT_ANGLE: Real = 1.0;
 
 /// A deformed bubble: ρ(θ) = R + c − f G(θ), θ from the contact direction.
@@ -156,8 +157,8 @@ pub struct TwoBubbles3d {
     pub x_smaller: Real,
 }
 
-/// Draw two bubbles R0 ± ΔR pressed with force f and bring them together (module docs).
-/// `None` where a front is not single-valued on (0, FRONT_ANGLE].
+/// Draw two bubbles R0 ± ΔR (0 ≤ ΔR < 1) pressed with force f ≥ 0 and bring them together
+/// (module docs). `None` where a front is not single-valued on (0, FRONT_ANGLE].
 pub fn geometric_two_bubbles(force: Real, delta_r: Real) -> Option<TwoBubbles3d> {
     let p1 = Profile::with_volume(1.0 + delta_r, force);
     let p2 = Profile::with_volume(1.0 - delta_r, force);
