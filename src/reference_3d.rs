@@ -101,7 +101,7 @@ impl CubicLattice {
 
     /// The lattice's law x(f): eq. (23) for an equal partner plus f S, eq. (25).
     pub fn x_of_force(self, f: Real) -> Real {
-        self_deformation(f, 1.0, 1.0) + f * self.green_sum()
+        lattice_law(f, self.green_sum())
     }
 
     /// The force f* = exp(A − 1) at which x(f) is largest.
@@ -126,8 +126,9 @@ impl CubicLattice {
     /// Bisection on the increasing part of x(f), to the last bits.
     pub fn solve(self, dphi: Real) -> Option<LatticeState> {
         let x = self.geometric_x(dphi);
+        let green_sum = self.green_sum();
         let (mut lo, mut hi) = (0.0, self.turning_force());
-        if x > self.x_of_force(hi) {
+        if x > lattice_law(hi, green_sum) {
             return None;
         }
         for _ in 0..200 {
@@ -135,7 +136,7 @@ impl CubicLattice {
             if mid <= lo || mid >= hi {
                 break;
             }
-            if self.x_of_force(mid) < x {
+            if lattice_law(mid, green_sum) < x {
                 lo = mid;
             } else {
                 hi = mid;
@@ -164,6 +165,11 @@ impl CubicLattice {
             .map(|u| (u * distance, 0.5 * force));
         virial_stress(contacts, 4.0 * PI / 3.0 / packing)
     }
+}
+
+/// x(f) = eq. (23) for an equal partner + f S, with S = Σ G of the other contacts.
+fn lattice_law(f: Real, green_sum: Real) -> Real {
+    self_deformation(f, 1.0, 1.0) + f * green_sum
 }
 
 /// One row of [`FCC_TABLE`].
