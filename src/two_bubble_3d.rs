@@ -79,23 +79,27 @@ impl Profile {
         self.radius + self.shift - self.force * green_of_angle(theta)
     }
 
-    /// ∫ over the sphere of h(ρ(θ), θ) sin θ dθ (without the 2π), midpoint rule on θ = π t².
-    fn integrate(&self, h: impl Fn(Real, Real) -> Real) -> Real {
+    /// ∫ ρ² sin θ dθ, ∫ ρ³ sin θ dθ and ∫ ρ⁴ cos θ sin θ dθ over (0, π) in one pass, by the
+    /// midpoint rule on θ = π t².
+    fn moments(&self) -> [Real; 3] {
         let n = QUADRATURE_NODES;
         let dt = 1.0 / n as Real;
-        (0..n)
-            .map(|k| {
-                let t = (k as Real + 0.5) * dt;
-                let theta = PI * t * t;
-                h(self.rho(theta), theta) * theta.sin() * 2.0 * PI * t * dt
-            })
-            .sum()
+        let mut sums = [0.0; 3];
+        for k in 0..n {
+            let t = (k as Real + 0.5) * dt;
+            let theta = PI * t * t;
+            let r = self.rho(theta);
+            let weight = theta.sin() * 2.0 * PI * t * dt;
+            sums[0] += r * r * weight;
+            sums[1] += r * r * r * weight;
+            sums[2] += r.powi(4) * theta.cos() * weight;
+        }
+        sums
     }
 
     fn volume_and_derivative(&self) -> (Real, Real) {
-        let volume = 2.0 * PI / 3.0 * self.integrate(|r, _| r * r * r);
-        let dvolume = 2.0 * PI * self.integrate(|r, _| r * r);
-        (volume, dvolume)
+        let [squares, cubes, _] = self.moments();
+        (2.0 * PI / 3.0 * cubes, 2.0 * PI * squares)
     }
 
     /// The volume (2π/3) ∫ ρ³ sin θ dθ.
@@ -105,7 +109,8 @@ impl Profile {
 
     /// The centroid's distance from the drawing point towards the contact.
     pub fn centroid(&self) -> Real {
-        PI / 2.0 * self.integrate(|r, theta| r.powi(4) * theta.cos()) / self.volume()
+        let [_, cubes, fourths] = self.moments();
+        PI / 2.0 * fourths / (2.0 * PI / 3.0 * cubes)
     }
 
     /// The surface point at polar angle θ as (distance from the axis, height towards the
@@ -132,11 +137,8 @@ impl Profile {
     /// Whether s = ρ sin θ grows with θ on (0, FRONT_ANGLE], on a fine grid.
     fn front_is_single_valued(&self) -> bool {
         let n = 20_000;
-        (1..=n)
-            .map(|k| self.surface(FRONT_ANGLE * k as Real / n as Real).0)
-            .collect::<Vec<_>>()
-            .windows(2)
-            .all(|w| w[1] > w[0])
+        let s = |k: usize| self.surface(FRONT_ANGLE * k as Real / n as Real).0;
+        (1..n).all(|k| s(k + 1) > s(k))
     }
 }
 
@@ -236,15 +238,16 @@ mod tests {
 
     #[test]
     fn eq24_against_the_drawn_bubbles_reproduces_reference_5() {
-        // docs/physics-3d.md, Reference 5: f, then 1 − Δ12/2R0 at ΔR = 0, 0.1, 0.2.
+        // docs/physics-3d.md, Reference 5: f, then 1 − Δ12/2R0 at ΔR = 0, 0.1, 0.2, and
+        // eq. (24)'s error at ΔR = 0 as the page rounds it.
         let table = [
-            (0.05, [0.02131, 0.02131, 0.02131]),
-            (0.10, [0.03694, 0.03694, 0.03694]),
-            (0.20, [0.06238, 0.06238, 0.06238]),
-            (0.30, [0.08339, 0.08339, 0.08340]),
-            (0.50, [0.11758, 0.11761, 0.11768]),
+            (0.05, [0.02131, 0.02131, 0.02131], 0.0058),
+            (0.10, [0.03694, 0.03694, 0.03694], 0.011),
+            (0.20, [0.06238, 0.06238, 0.06238], 0.021),
+            (0.30, [0.08339, 0.08339, 0.08340], 0.029),
+            (0.50, [0.11758, 0.11761, 0.11768], 0.044),
         ];
-        for (f, row) in table {
+        for (f, row, error) in table {
             for (dr, y) in [0.0, 0.1, 0.2].into_iter().zip(row) {
                 let r = geometric_two_bubbles(f, dr).expect("single-valued fronts");
                 assert!(
@@ -252,19 +255,11 @@ mod tests {
                     "f = {f}, ΔR = {dr}: {} vs {y}",
                     r.separation_change
                 );
+                if dr == 0.0 {
+                    let e = r.eq24 / r.separation_change - 1.0;
+                    assert!((e - error).abs() < 0.0005, "f = {f}: {e}");
+                }
             }
-        }
-        // Eq. (24)'s error at ΔR = 0, as docs/physics-3d.md rounds it.
-        for (f, error) in [
-            (0.05, 0.0058),
-            (0.1, 0.011),
-            (0.2, 0.021),
-            (0.3, 0.029),
-            (0.5, 0.044),
-        ] {
-            let r = geometric_two_bubbles(f, 0.0).unwrap();
-            let e = r.eq24 / r.separation_change - 1.0;
-            assert!((e - error).abs() < 0.0005, "f = {f}: {e}");
         }
     }
 
